@@ -1,0 +1,311 @@
+"""Benchmark of the plant node: CPU share in real time, real-time factor as fast as possible.
+
+Two numbers (medians), for the README and ``omni-vehicle bench``:
+
+1. **CPU share at real time**: a plant subprocess (``omni-vehicle plant``, dt 1 ms, 100 Hz
+   publishing, real_time_factor 1) driven by a kinematics subprocess, with every output
+   subscribed from this process; the plant's user + system CPU time is read from
+   ``/proc/<pid>/stat`` in 1 s windows after a warm-up. Target <= 25 % of one core.
+2. **As-fast-as-possible real-time factor**: kinematics + plant (real_time_factor 0,
+   publish_clock) + a scenario driver, all in one process and one executor, on the paper's 40 s
+   manoeuvre (``omni_vehicle.scenario``; a scripted +y, +x, rotation, combined sequence if it
+   is missing); sim time / wall time. Target >= 20. Measured with rclpy's
+   SingleThreadedExecutor (what the demo uses), its experimental EventsExecutor, and in lockstep.
+
+Run ``python bench/bench_plant.py [--quick]``; :func:`bench_results` returns the numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+CPU_TARGET_PCT = 25.0
+RTF_TARGET = 20.0
+
+
+def _ros_env() -> dict:
+    env = dict(os.environ)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 80))
+    env.pop("ROS_STATIC_PEERS", None)
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    return env
+
+
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process, s (fields 14 and 15 of /proc/<pid>/stat)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+# --------------------------------------------------------------------------------------------
+# 1. CPU share of the plant process at real time
+# --------------------------------------------------------------------------------------------
+def measure_cpu_share(duration_s: float = 10.0, warmup_s: float = 4.0) -> dict:
+    """CPU share (% of one core) of a real-time plant process, in 1 s windows."""
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import Twist
+    from nav_msgs.msg import Odometry
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    env = _ros_env()
+    os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
+    ns = f"/bench_{os.getpid()}"
+    cli = [sys.executable, "-m", "omni_vehicle.cli"]
+    plant = subprocess.Popen(
+        cli
+        + [
+            "plant",
+            "--ros-args",
+            "-r",
+            f"__ns:={ns}",
+            "-p",
+            "dt_s:=0.001",
+            "-p",
+            "publish_rate_hz:=100.0",
+            "-p",
+            "real_time_factor:=1.0",
+        ],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        cwd=REPO,
+    )
+    kinematics = subprocess.Popen(
+        cli + ["kinematics", "--ros-args", "-r", f"__ns:={ns}", "-p", "cmd_vel_timeout_s:=0.0"],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        cwd=REPO,
+    )
+    ctx = Context()
+    rclpy.init(context=ctx)
+    executor = SingleThreadedExecutor(context=ctx)
+    node = rclpy.create_node("bench_driver", namespace=ns, context=ctx)
+    counts = {"joint_states": 0, "odom": 0}
+    node.create_subscription(
+        JointState,
+        "joint_states",
+        lambda m: counts.__setitem__("joint_states", counts["joint_states"] + 1),
+        10,
+    )
+    node.create_subscription(
+        Odometry, "odom", lambda m: counts.__setitem__("odom", counts["odom"] + 1), 10
+    )
+    node.create_subscription(Float64MultiArray, "traction", lambda m: None, 10)
+    node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: None, 10)
+    cmd_pub = node.create_publisher(Twist, "cmd_vel", 10)
+    executor.add_node(node)
+
+    def spin(seconds: float, command: Twist) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            cmd_pub.publish(command)
+            executor.spin_once(timeout_sec=0.05)
+
+    command = Twist()
+    command.linear.x = 0.2
+    command.angular.z = 0.1
+    shares = []
+    try:
+        spin(warmup_s, command)
+        start_joint_states = counts["joint_states"]
+        wall0, cpu0 = time.monotonic(), _cpu_seconds(plant.pid)
+        t_prev, c_prev = wall0, cpu0
+        while time.monotonic() - wall0 < duration_s:
+            spin(1.0, command)
+            t, c = time.monotonic(), _cpu_seconds(plant.pid)
+            shares.append(100.0 * (c - c_prev) / (t - t_prev))
+            t_prev, c_prev = t, c
+        total = 100.0 * (c_prev - cpu0) / (t_prev - wall0)
+        rate = (counts["joint_states"] - start_joint_states) / (t_prev - wall0)
+    finally:
+        for proc in (kinematics, plant):
+            proc.send_signal(2)
+        for proc in (kinematics, plant):
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+        executor.shutdown(timeout_sec=1.0)
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    return {
+        "plant_cpu_share_realtime_pct_median": statistics.median(shares),
+        "plant_cpu_share_realtime_pct_max": max(shares),
+        "plant_cpu_share_realtime_pct_mean": total,
+        "plant_joint_states_rate_hz": rate,
+        "cpu_windows": len(shares),
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# 2. As fast as possible, kinematics in the same process
+# --------------------------------------------------------------------------------------------
+def _scenario():
+    """(twist_body(t, theta), duration_s, name) of the manoeuvre."""
+    try:
+        from omni_vehicle.scenario import Scenario
+
+        scenario = Scenario.default()
+        return scenario.twist_body, scenario.duration_s, scenario.name
+    except Exception:  # noqa: BLE001 - fall back to the scripted sequence
+        segments = [
+            ((0.0, 0.4, 0.0), 10.0),
+            ((0.4, 0.0, 0.0), 10.0),
+            ((0.0, 0.0, 0.3), 10.0),
+            ((0.3, -0.2, 0.15), 10.0),
+        ]
+
+        def twist_body(t_s: float, theta: float = 0.0):
+            start = 0.0
+            for twist, duration in segments:
+                if t_s < start + duration:
+                    return twist
+                start += duration
+            return (0.0, 0.0, 0.0)
+
+        return twist_body, 40.0, "scripted"
+
+
+def measure_fast_rtf(executor_kind: str = "single", lockstep: bool = False) -> dict:
+    """Real-time factor of the whole manoeuvre at real_time_factor 0 in one process."""
+    import rclpy
+    from geometry_msgs.msg import Twist
+    from nav_msgs.msg import Odometry
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from omni_vehicle.nodes.kinematics import KinematicsNode
+    from omni_vehicle.nodes.plant import PlantNode
+    from omni_vehicle.ros.conversions import array_to_twist, odometry_to_arrays
+
+    twist_body, duration_s, name = _scenario()
+    env = _ros_env()
+    os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
+    ctx = Context()
+    rclpy.init(context=ctx)
+    if executor_kind == "events":
+        from rclpy.experimental import EventsExecutor
+
+        executor = EventsExecutor(context=ctx)
+    else:
+        executor = SingleThreadedExecutor(context=ctx)
+    ns = f"/bench_fast_{os.getpid()}"
+    sim_time = [Parameter("use_sim_time", value=True)]
+    kinematics = KinematicsNode(context=ctx, namespace=ns, parameter_overrides=sim_time)
+    driver = rclpy.create_node(
+        "bench_scenario", namespace=ns, context=ctx, parameter_overrides=sim_time
+    )
+    cmd_pub = driver.create_publisher(Twist, "cmd_vel", 10)
+    heading = [0.0]
+
+    def on_odom(msg):
+        heading[0] = float(odometry_to_arrays(msg)[0][2])
+
+    driver.create_subscription(Odometry, "odom", on_odom, 10)
+
+    def on_timer():
+        t = driver.get_clock().now().nanoseconds * 1e-9
+        cmd_pub.publish(array_to_twist(twist_body(t, heading[0])))
+
+    driver.create_timer(0.02, on_timer)
+    executor.add_node(kinematics)
+    executor.add_node(driver)
+    plant = PlantNode(
+        context=ctx,
+        namespace=ns,
+        parameter_overrides=[
+            Parameter("real_time_factor", value=0.0),
+            Parameter("publish_clock", value=True),
+            Parameter("lockstep", value=lockstep),
+        ],
+    )
+    executor.add_node(plant)
+    wall0 = time.perf_counter()
+    cpu0 = time.process_time()
+    deadline = wall0 + 600.0
+    try:
+        while plant.sim_time_ns < duration_s * 1e9 and time.perf_counter() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+        wall = time.perf_counter() - wall0
+        cpu = time.process_time() - cpu0
+        state = plant.simulator.state
+    finally:
+        for node in (plant, kinematics, driver):
+            executor.remove_node(node)
+            node.destroy_node()
+        executor.shutdown(timeout_sec=1.0)
+        rclpy.try_shutdown(context=ctx)
+    sim = plant.sim_time_ns * 1e-9
+    return {
+        "rtf": sim / wall,
+        "rtf_per_cpu_s": sim / cpu,
+        "sim_s": sim,
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "scenario": name,
+        "final_pose": [float(v) for v in state.pose_world],
+    }
+
+
+def bench_results(quick: bool = False) -> dict:
+    """All plant benchmark numbers (medians over repeats); ``quick`` = shorter, fewer repeats."""
+    repeats = 1 if quick else 3
+    results: dict = {"quick": quick, "load_average_1min": os.getloadavg()[0]}
+    results.update(
+        measure_cpu_share(duration_s=4.0 if quick else 10.0, warmup_s=3.0 if quick else 4.0)
+    )
+    results["plant_cpu_target_pct"] = CPU_TARGET_PCT
+    for label, kind, lockstep in (
+        ("single_threaded", "single", False),
+        ("events_executor", "events", False),
+        ("lockstep_single_threaded", "single", True),
+    ):
+        if quick and label != "single_threaded":
+            continue
+        runs = [measure_fast_rtf(kind, lockstep) for _ in range(repeats)]
+        results[f"fast_rtf_{label}_median"] = statistics.median(r["rtf"] for r in runs)
+        results[f"fast_rtf_{label}_runs"] = [round(r["rtf"], 2) for r in runs]
+        # sim seconds per CPU second of this process: what the wall-clock factor would be with
+        # a core to itself (the machine is shared; wall-clock numbers move with its load)
+        results[f"fast_rtf_{label}_per_cpu_median"] = statistics.median(
+            r["rtf_per_cpu_s"] for r in runs
+        )
+        results["manoeuvre"] = f"{runs[0]['scenario']} ({runs[0]['sim_s']:.1f} s)"
+    results["fast_rtf_target"] = RTF_TARGET
+    return results
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the benchmark numbers (JSON with ``--json``)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="shorter runs, one repeat")
+    parser.add_argument("--json", action="store_true", help="print JSON")
+    args = parser.parse_args(argv)
+    results = bench_results(quick=args.quick)
+    if args.json:
+        print(json.dumps(results, indent=2))
+        return 0
+    for key, value in results.items():
+        text = f"{value:.2f}" if isinstance(value, float) else str(value)
+        print(f"{key:45s} {text}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

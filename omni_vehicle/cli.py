@@ -1,0 +1,79 @@
+"""``omni-vehicle``: one command for users without ros2cli, and the console-script entry points.
+
+``ros2 run omni_vehicle <node>`` runs the ``<node>_main`` functions below (installed into
+``lib/omni_vehicle`` by setup.cfg); ``omni-vehicle <node> [--ros-args ...]`` reaches the same
+nodes, and ``omni-vehicle demo|report|bag|bench`` the offline tools. Imports are lazy so that
+the offline tools start quickly and the ROS-free ones never load rclpy.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+#: subcommand -> (module, one-line help). Node modules expose ``main(args)`` taking a full argv
+#: (program name first, ROS arguments after ``--ros-args``); tool modules ``main(argv) -> int``
+#: taking the arguments after the subcommand.
+NODES = {
+    "kinematics": ("omni_vehicle.nodes.kinematics", "cmd_vel -> per-pod steer/wheel setpoints"),
+    "plant": ("omni_vehicle.nodes.plant", "integrate the vehicle; joint_states, odom, traction"),
+    "recorder": ("omni_vehicle.nodes.recorder", "record topics to a rosbag2 MCAP bag"),
+    "replay": ("omni_vehicle.nodes.replay", "play a recorded bag back"),
+    "maneuver": ("omni_vehicle.nodes.maneuver", "publish a scripted cmd_vel scenario"),
+}
+TOOLS = {
+    "demo": ("omni_vehicle.demo", "the paper's manoeuvre end to end: bag + report"),
+    "report": ("omni_vehicle.report.cli", "figures and actuator-sizing summary from a bag"),
+    "bag": ("omni_vehicle.bag.cli", "bag info | bag recover"),
+    "bench": ("omni_vehicle.bench", "the benchmark suite (numbers for the README)"),
+}
+
+
+def _usage() -> str:
+    lines = ["usage: omni-vehicle <command> [args]", "", "nodes (accept --ros-args ...):"]
+    lines += [f"  {name:<11} {text}" for name, (_, text) in NODES.items()]
+    lines += ["", "tools (--help for their options):"]
+    lines += [f"  {name:<11} {text}" for name, (_, text) in TOOLS.items()]
+    return "\n".join(lines)
+
+
+def run_node(name: str, argv: list[str]) -> int:
+    """Run node ``name`` with the full ``argv`` (program name first)."""
+    module = importlib.import_module(NODES[name][0])
+    result = module.main(argv)
+    return int(result or 0)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``omni-vehicle``."""
+    argv = list(sys.argv if argv is None else argv)
+    if len(argv) < 2 or argv[1] in ("-h", "--help", "help"):
+        print(_usage())
+        return 0
+    command, rest = argv[1], argv[2:]
+    if command in NODES:
+        return run_node(command, [f"omni-vehicle {command}", *rest])
+    if command in TOOLS:
+        module = importlib.import_module(TOOLS[command][0])
+        return int(module.main(rest) or 0)
+    print(f"omni-vehicle: unknown command {command!r}\n\n{_usage()}", file=sys.stderr)
+    return 2
+
+
+def _node_entry(name: str):
+    def entry() -> int:
+        return run_node(name, list(sys.argv))
+
+    entry.__name__ = f"{name}_main"
+    entry.__doc__ = f"Console script ``{name}`` (``ros2 run omni_vehicle {name}``)."
+    return entry
+
+
+kinematics_main = _node_entry("kinematics")
+plant_main = _node_entry("plant")
+recorder_main = _node_entry("recorder")
+replay_main = _node_entry("replay")
+maneuver_main = _node_entry("maneuver")
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,283 @@
+"""``omni-vehicle demo``: the paper's manoeuvre end to end, in one process.
+
+Kinematics, plant, recorder and the scenario (``maneuver``) nodes share one
+``SingleThreadedExecutor`` on simulated time: the plant publishes ``/clock`` and runs in lockstep
+as fast as possible (``--real-time`` paces it against the wall clock instead), the others follow
+with ``use_sim_time``. A progress bar shows the scenario time; at the end the bag is closed, the
+report (figures, ``summary.md``, ``summary.json``) is written from it, and the headline numbers
+are printed. With lockstep the run is deterministic: two demos give identical trajectories.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+
+#: Topics the demo records: everything the report reads, and the commands for replay.
+RECORDED_TOPICS = [
+    "cmd_vel",
+    "cmd_vel_limited",
+    "pod_setpoints",
+    "joint_states",
+    "odom",
+    "traction",
+    "/diagnostics",
+    "/clock",
+]
+
+
+@dataclass
+class DemoResult:
+    """What a demo run produced."""
+
+    bag_dir: Path
+    report_dir: Path | None
+    sim_time_s: float
+    wall_time_s: float
+    summary: dict | None
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="omni-vehicle demo",
+        description="Run the paper's manoeuvre through kinematics, plant, recorder and the "
+        "scenario node; write a bag and a report folder.",
+    )
+    p.add_argument("--scenario", default="", help="scenario YAML (default: the Fig. 14 one)")
+    p.add_argument("--out", default="", help="output folder (default: runs/demo_<timestamp>)")
+    p.add_argument("--real-time", action="store_true", help="pace the plant at real time")
+    p.add_argument(
+        "--duration-s", type=float, default=0.0,
+        help="stop the scenario after this many seconds (0: the whole scenario)",
+    )
+    p.add_argument("--no-report", action="store_true", help="write the bag only")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def _load_scenario(path: str, duration_s: float):
+    from omni_vehicle.scenario import Scenario, load_scenario
+
+    scenario = load_scenario(path) if path else Scenario.default()
+    if duration_s and duration_s < scenario.duration_s:
+        scenario = truncate_scenario(scenario, duration_s)
+    return scenario
+
+
+def truncate_scenario(scenario, duration_s: float):
+    """The first ``duration_s`` seconds of ``scenario`` (segments cut, blends kept)."""
+    from omni_vehicle.scenario import Scenario
+
+    if not duration_s > 0.0:
+        raise ValueError(f"duration_s must be > 0, got {duration_s}")
+    d = scenario.to_dict()["scenario"]
+    kept, t = [], 0.0
+    for seg in d["segments"]:
+        if t >= duration_s:
+            break
+        seg = dict(seg)
+        seg["duration_s"] = min(seg["duration_s"], duration_s - t)
+        seg["blend_s"] = min(seg.get("blend_s", 0.0), seg["duration_s"])
+        kept.append(seg)
+        t += seg["duration_s"]
+    d["segments"] = kept
+    return Scenario.from_dict(d)
+
+
+def _spin_until_recording(ex, recorder, nodes, deadline_s: float) -> None:
+    """Spin until the recorder subscribes to every published demo topic and is matched."""
+    wanted = {recorder.resolve_topic_name(t) for t in RECORDED_TOPICS}
+    pubs = [p for n in nodes for p in n.publishers if p.topic_name in wanted]
+    end = time.monotonic() + deadline_s
+    while time.monotonic() < end:
+        recorder.discover()
+        if {p.topic_name for p in pubs} <= set(recorder.recorded_topics) and all(
+            p.get_subscription_count() > 0 for p in pubs
+        ):
+            return
+        ex.spin_once(timeout_sec=0.01)
+    raise RuntimeError("the recorder did not subscribe to every demo topic in time")
+
+
+class _Progress:
+    """A one-line progress bar on stderr (only when it is a terminal, or forced)."""
+
+    def __init__(self, total_s: float, enabled: bool):
+        self.total_s = max(total_s, 1e-9)
+        self.enabled = enabled
+        self._last = -1
+
+    def update(self, t_s: float, wall_s: float) -> None:
+        if not self.enabled:
+            return
+        frac = min(max(t_s / self.total_s, 0.0), 1.0)
+        pct = int(frac * 100)
+        if pct == self._last:
+            return
+        self._last = pct
+        bar = "#" * (pct // 4) + "-" * (25 - pct // 4)
+        rtf = t_s / wall_s if wall_s > 0 else 0.0
+        sys.stderr.write(f"\r  [{bar}] {pct:3d}%  sim {t_s:5.1f} s  x{rtf:5.1f} real time")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\n")
+
+
+def run_demo(
+    out_dir: Path,
+    scenario=None,
+    real_time: bool = False,
+    report: bool = True,
+    progress: bool = False,
+    ros_args: list[str] | None = None,
+    timeout_factor: float = 20.0,
+) -> DemoResult:
+    """Run the node suite on ``scenario`` in one executor; write a bag and the report.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Created; receives ``bag/`` and ``report/``.
+    scenario : omni_vehicle.scenario.Scenario, optional
+        Default: the shipped Fig. 14 manoeuvre.
+    real_time : bool
+        Pace the plant at real time (``real_time_factor`` 1) instead of as fast as possible.
+    report : bool
+        Write the report folder from the bag.
+    progress : bool
+        Draw a progress bar on stderr.
+    ros_args : list of str, optional
+        Extra ROS arguments (``--ros-args ...``) for every node.
+    timeout_factor : float
+        Wall-time budget as a multiple of the scenario length (a stuck graph fails, never hangs).
+
+    Returns
+    -------
+    DemoResult
+    """
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from omni_vehicle.nodes.kinematics import KinematicsNode
+    from omni_vehicle.nodes.maneuver import ManeuverNode
+    from omni_vehicle.nodes.plant import PlantNode
+    from omni_vehicle.nodes.recorder import RecorderNode
+    from omni_vehicle.scenario import Scenario
+
+    scenario = scenario if scenario is not None else Scenario.default()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    bag_dir = out_dir / "bag"
+    rate_hz = 100.0
+
+    def params(**kw) -> list[Parameter]:
+        return [Parameter(k, value=v) for k, v in kw.items()]
+
+    ctx = Context()
+    rclpy.init(args=["omni-vehicle demo", *(ros_args or [])], context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    nodes = []
+    t0 = time.monotonic()
+    try:
+        # The plant is created first and spun last: every publisher exists before the recorder
+        # looks at the graph, and nothing is published until the recorder has matched them all.
+        plant = PlantNode(context=ctx, parameter_overrides=params(
+            publish_clock=True,
+            lockstep=True,
+            real_time_factor=1.0 if real_time else 0.0,
+            publish_rate_hz=rate_hz,
+        ))
+        kinematics = KinematicsNode(context=ctx, parameter_overrides=params(
+            use_sim_time=True, rate_hz=rate_hz,
+        ))
+        maneuver = ManeuverNode(scenario=scenario, context=ctx, parameter_overrides=params(
+            use_sim_time=True, rate_hz=rate_hz, exit_when_done=True,
+        ))
+        nodes += [plant, kinematics, maneuver]
+        recorder = RecorderNode(context=ctx, parameter_overrides=params(
+            use_sim_time=True, output=str(bag_dir), topics=RECORDED_TOPICS,
+        ))
+        nodes.append(recorder)
+        for node in (recorder, kinematics, maneuver):
+            ex.add_node(node)
+        _spin_until_recording(ex, recorder, nodes, deadline_s=30.0)
+        ex.add_node(plant)
+        bar = _Progress(scenario.duration_s, progress)
+        budget_s = timeout_factor * (scenario.duration_s + 5.0)
+        while not maneuver.is_done:
+            ex.spin_once(timeout_sec=0.05)
+            wall = time.monotonic() - t0
+            bar.update(maneuver.scenario_time_s, wall)
+            if wall > budget_s:
+                raise RuntimeError(
+                    f"demo did not finish within {budget_s:.0f} s of wall time "
+                    f"(scenario time {maneuver.scenario_time_s:.1f} s)"
+                )
+            if recorder.error:
+                raise RuntimeError(f"recording stopped: {recorder.error}")
+        bar.close()
+        sim_time_s = maneuver.get_clock().now().nanoseconds * 1e-9
+    finally:
+        for node in nodes:
+            ex.remove_node(node)
+            node.destroy_node()  # the recorder closes its bag here
+        ex.shutdown(timeout_sec=1.0)
+        rclpy.try_shutdown(context=ctx)
+    wall_s = time.monotonic() - t0
+    report_dir, summary = None, None
+    if report:
+        from omni_vehicle.report import write_report
+
+        report_dir = out_dir / "report"
+        summary = write_report(bag_dir, report_dir).summary
+    return DemoResult(bag_dir, report_dir, sim_time_s, wall_s, summary)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``omni-vehicle demo [--real-time] [--scenario F] [--out DIR] [--duration-s T]``."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ros_args: list[str] = []
+    if "--ros-args" in argv:
+        i = argv.index("--ros-args")
+        argv, ros_args = argv[:i], argv[i:]
+    opts = _parser().parse_args(argv)
+    try:
+        scenario = _load_scenario(opts.scenario, opts.duration_s)
+    except (OSError, ValueError) as exc:
+        print(f"omni-vehicle demo: {exc}", file=sys.stderr)
+        return 2
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    out = Path(opts.out) if opts.out else Path("runs") / f"demo_{stamp}"
+    if (out / "bag").exists():
+        print(f"omni-vehicle demo: {out / 'bag'} already exists; choose another --out",
+              file=sys.stderr)
+        return 2
+    mode = "real time" if opts.real_time else "as fast as possible, lockstep"
+    print(f"omni-vehicle demo: scenario {scenario.name or 'custom'!r}, "
+          f"{scenario.duration_s:.1f} s, {mode}")
+    result = run_demo(
+        out, scenario, real_time=opts.real_time, report=not opts.no_report,
+        progress=not opts.no_progress and sys.stderr.isatty(), ros_args=ros_args,
+    )
+    print(f"  simulated {result.sim_time_s:.1f} s in {result.wall_time_s:.1f} s of wall time "
+          f"({result.sim_time_s / max(result.wall_time_s, 1e-9):.1f}x real time)")
+    print(f"  bag:    {result.bag_dir}")
+    if result.report_dir is not None:
+        from omni_vehicle.report.cli import headline
+
+        print(f"  report: {result.report_dir}  (summary.md, summary.json, fig14..fig22 PNG)")
+        for line in headline(result.summary or {}):
+            print(f"  {line}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,50 @@
+"""Names shared by every floor of the package: joints, traction fields, topics.
+
+Standard library only, so the ROS-free model, the bag tools, the nodes and the report all agree on
+one definition (one owner for each name).
+"""
+
+from __future__ import annotations
+
+#: Column order of the per-pod traction numbers (rows of the ``traction`` Float64MultiArray and
+#: keys of each ``omni_vehicle/pod<i>/traction`` diagnostic status).
+TRACTION_FIELDS: tuple[str, ...] = (
+    "normal_load_N",
+    "lambda_roll_N",
+    "lambda_lat_N",
+    "ground_force_N",
+    "friction_limit_N",
+    "traction_utilization",
+    "rolling_resistance_Nm",
+    "turning_resistance_Nm",
+)
+
+#: Utilisation thresholds of the traction diagnostics: WARN from 0.8, ERROR (slip) from 1.0.
+TRACTION_WARN = 0.8
+TRACTION_ERROR = 1.0
+
+
+def steer_joint(i: int) -> str:
+    """Name of the steering joint of pod ``i`` (0-based index; names are 1-based)."""
+    return f"pod{i + 1}_steer"
+
+
+def wheel_joint(i: int) -> str:
+    """Name of the wheel joint of pod ``i`` (0-based index; names are 1-based)."""
+    return f"pod{i + 1}_wheel"
+
+
+def joint_names(n_pods: int) -> list[str]:
+    """All joint names in message order: ``pod1_steer, pod1_wheel, pod2_steer, ...``."""
+    names: list[str] = []
+    for i in range(n_pods):
+        names += [steer_joint(i), wheel_joint(i)]
+    return names
+
+
+def traction_status_name(i: int) -> str:
+    """Diagnostic status name of pod ``i`` (0-based)."""
+    return f"omni_vehicle/pod{i + 1}/traction"
+
+
+VEHICLE_STATUS_NAME = "omni_vehicle/vehicle"

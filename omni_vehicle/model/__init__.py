@@ -1,0 +1,61 @@
+"""ROS-free model of an OCILOW omnidirectional vehicle (numpy + numba; never rclpy).
+
+Floors: :mod:`.vehicle` (validated parameters, YAML) -> :mod:`.geometry` (the one owner of the
+pod rows) -> :mod:`.kinematics`, :mod:`.loads`, :mod:`.tire`, :mod:`.dynamics`, :mod:`.motors` ->
+:mod:`.simulator`. Conventions are those of ``../shared/ERRATA.md``: body frame x forward, y left;
+beta_i counter-clockwise from the radial direction; a positive wheel rate rolls along +h_i;
+multipliers are ground forces on the wheels, lambda_roll along +h_i, lambda_lat along +n_i.
+"""
+
+from .dynamics import (
+    kinetic_energy,
+    mass_matrix,
+    reduced_dynamics,
+    solve_dynamics,
+    solve_dynamics_dense,
+)
+from .geometry import constraint_matrix, joint_rate_matrix, pod_frames
+from .kinematics import forward_kinematics, inverse_kinematics
+from .loads import wheel_loads
+from .motors import ControllerConfig
+from .simulator import (
+    OUTPUT_FIELDS,
+    BatchSimulator,
+    SimResult,
+    Simulator,
+    StepOutput,
+    simulate,
+)
+from .state import SimState
+from .tire import tire_resistance, turning_friction_limit
+from .vehicle import MotorLimits, Pod, Tire, TireMaterial, Vehicle, load_vehicle
+
+__all__ = [
+    "OUTPUT_FIELDS",
+    "BatchSimulator",
+    "ControllerConfig",
+    "MotorLimits",
+    "Pod",
+    "SimResult",
+    "SimState",
+    "Simulator",
+    "StepOutput",
+    "Tire",
+    "TireMaterial",
+    "Vehicle",
+    "constraint_matrix",
+    "forward_kinematics",
+    "inverse_kinematics",
+    "joint_rate_matrix",
+    "kinetic_energy",
+    "load_vehicle",
+    "mass_matrix",
+    "pod_frames",
+    "reduced_dynamics",
+    "simulate",
+    "solve_dynamics",
+    "solve_dynamics_dense",
+    "tire_resistance",
+    "turning_friction_limit",
+    "wheel_loads",
+]

@@ -1,0 +1,112 @@
+"""Static wheel loads (Eq. 21), minimum-norm for N pods.
+
+Vertical force balance and the two moment balances about the body axes give three equations in
+N unknown loads F_z,i at the contact points p_i (which move with beta). For N > 3 the system is
+under-determined; the minimum-norm solution ``F = B^T (B B^T)^-1 b`` (ERRATA: not "least
+squares") equals a rigid chassis on equal springs. The weight is the total mass (chassis +
+payload + pods) at the actual combined centre of mass: chassis at O, payload at (x_c, y_c), pod
+i at s_i + c_i h_i. A negative load means that wheel would lift off.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._jit import ijit, jit
+from ._linalg import solve3
+from ._pack import (
+    NPW,
+    P_ALPHA,
+    P_C,
+    P_D,
+    P_M,
+    P_SX,
+    P_SY,
+    V_G,
+    V_MPAY,
+    V_MTOT,
+    V_XC,
+    V_YC,
+    W_FZ,
+    W_HX,
+    W_HY,
+    pack_vehicle,
+)
+from .geometry import check_array, contact_point, heading
+from .vehicle import Vehicle
+
+
+@ijit
+def loads_from_headings(pp, vp, pw):
+    """Eq. 21 minimum-norm loads, N, into ``pw[W_FZ]`` from the headings in ``pw[W_HX/W_HY]``.
+
+    ``pw`` is the (NPW, N) work array of the compiled kernels (rows named in ``_pack``).
+    """
+    n = pp.shape[0]
+    mx = vp[V_MPAY] * vp[V_XC]
+    my = vp[V_MPAY] * vp[V_YC]
+    s0 = 0.0
+    sx = 0.0
+    sy = 0.0
+    sxx = 0.0
+    sxy = 0.0
+    syy = 0.0
+    for i in range(n):
+        hx = pw[W_HX, i]
+        hy = pw[W_HY, i]
+        px, py = contact_point(pp[i, P_SX], pp[i, P_SY], pp[i, P_D], hx, hy)
+        s0 += 1.0
+        sx += px
+        sy += py
+        sxx += px * px
+        sxy += px * py
+        syy += py * py
+        mx += pp[i, P_M] * (pp[i, P_SX] + pp[i, P_C] * hx)
+        my += pp[i, P_M] * (pp[i, P_SY] + pp[i, P_C] * hy)
+    w = vp[V_MTOT] * vp[V_G]
+    g = vp[V_G]
+    # B B^T y = b with B = [1; p_x; p_y] (3 x N), b = m g [1, x_cm, y_cm]; F = B^T y.
+    y0, y1, y2, ok = solve3(s0, sx, sy, sx, sxx, sxy, sy, sxy, syy, w, g * mx, g * my)
+    if not ok:
+        # Collinear contact points: no moment capacity about that line; share the weight.
+        y0 = w / n
+        y1 = 0.0
+        y2 = 0.0
+    for i in range(n):
+        px, py = contact_point(pp[i, P_SX], pp[i, P_SY], pp[i, P_D], pw[W_HX, i], pw[W_HY, i])
+        pw[W_FZ, i] = y0 + y1 * px + y2 * py
+
+
+@jit
+def _loads_kernel(pp, vp, beta, fz, pw):
+    nb, n = beta.shape
+    for b in range(nb):
+        for i in range(n):
+            pw[W_HX, i], pw[W_HY, i] = heading(pp[i, P_ALPHA], beta[b, i])
+        loads_from_headings(pp, vp, pw)
+        for i in range(n):
+            fz[b, i] = pw[W_FZ, i]
+
+
+def wheel_loads(vehicle: Vehicle, beta) -> np.ndarray:
+    """Normal load on each wheel (Eq. 21, minimum-norm).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    beta : array_like, shape (N,) or (B, N)
+        Steering angles, rad.
+
+    Returns
+    -------
+    F_z : ndarray, shape (N,) or (B, N)
+        Normal loads, N; they sum to m g and balance both moments of the weight about O.
+        A negative value means lift-off.
+    """
+    n = vehicle.n_pods
+    beta = check_array("beta", beta, (n,))
+    pp, vp = pack_vehicle(vehicle)
+    b2 = np.ascontiguousarray(beta.reshape(-1, n))
+    fz = np.empty_like(b2)
+    _loads_kernel(pp, vp, b2, fz, np.zeros((NPW, n)))
+    return fz.reshape(beta.shape)

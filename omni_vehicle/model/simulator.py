@@ -1,0 +1,527 @@
+"""Fixed-step simulators: :class:`Simulator` (one vehicle), :class:`BatchSimulator` (B vehicles).
+
+Each ``step(n)`` is one call into compiled code that runs n steps of:
+
+1. joint rates from the twist, wheel loads (Eq. 21) and the load-dependent tire terms
+   (Eq. 24-30) at the step's start, held over the step like the motor torques;
+2. the PI velocity loops (or the commanded torques in torque mode) with motor limits, held
+   over the step (zero-order hold);
+3. RK4 on the reduced state (pose, beta, phi, body twist); at every stage the rate-dependent
+   tire terms (smooth signs, shear/friction switch), the external wrench and the O(N)
+   twist-space solve of the constrained dynamics (``dynamics.reduced_core``) are evaluated.
+
+Joint rates are recomputed from the twist through the constraints (u = T zeta_dot), so the
+constraint residual stays at round-off (~1e-16 m/s) without Baumgarte stabilisation, and with
+no torque and no resistance the kinetic energy is conserved to RK4 accuracy.
+
+:func:`simulate` runs a whole manoeuvre offline and returns named time series.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _stepper as stp
+from ._pack import pack_vehicle
+from .geometry import check_array
+from .kinematics import inverse_kinematics
+from .motors import ControllerConfig
+from .state import SimState, x_beta, x_phi, x_size, x_twist
+from .vehicle import Vehicle
+
+OUTPUT_FIELDS: tuple[str, ...] = stp.OUT_FIELDS
+
+
+class StepOutput:
+    """Named outputs of the last step (a private copy; later steps do not change it).
+
+    Arrays have shape (N,) for :class:`Simulator` and (B, N) for :class:`BatchSimulator`.
+
+    Attributes
+    ----------
+    t_s : float
+        Time the outputs describe: the start of the last step (``state.t_s - dt_s`` after a
+        step), s. Every field is one consistent sample there: the state at t_s, the motor
+        torques then held over the step, the wheel loads, tire resistances and ground forces.
+    lambda_roll_N, lambda_lat_N : ndarray
+        Ground force on each wheel along +h_i / +n_i (Lagrange multipliers), N.
+    normal_load_N : ndarray
+        Wheel load F_z (Eq. 21), N.
+    ground_force_N : ndarray
+        sqrt(lambda_roll^2 + lambda_lat^2), N.
+    friction_limit_N : ndarray
+        mu max(F_z, 0), N.
+    traction_utilization : ndarray
+        ground_force / friction_limit; > 1 means the wheel would slide; ``inf`` for a lifted
+        wheel (F_z <= 0) that still carries a ground force, 0 if it carries none.
+    rolling_resistance_Nm, turning_resistance_Nm : ndarray
+        Signed tire resistances (oppose phi_dot and theta_dot + beta_dot_i), N m.
+    tau_steer_Nm, tau_wheel_Nm : ndarray
+        Motor torques applied (held) over the step, N m.
+    power_steer_W, power_wheel_W : ndarray
+        Mechanical motor power tau * rate at the output time, W.
+    constraint_residual_mps : float or ndarray (B,)
+        max |A(beta) u| over the 2N no-slip rows, m/s.
+
+    Notes
+    -----
+    Within a step the wheel loads (Eq. 21) and the load-dependent tire terms are held at their
+    value at the step's start, like the motor torques; the rate-dependent parts (smooth signs,
+    the shear/friction switch) are evaluated at every RK4 stage.
+    """
+
+    __slots__ = ("t_s", "_buf")
+
+    def __init__(self, t_s: float, buf: np.ndarray):
+        self.t_s = t_s
+        self._buf = buf.copy()
+
+    @property
+    def constraint_residual_mps(self):
+        """max |A(beta) u| over the 2N rows, m/s: float (or (B,) array for a batch)."""
+        r = self._buf[..., stp.O_RESID, 0]
+        return float(r) if r.ndim == 0 else r.copy()
+
+    def as_dict(self) -> dict:
+        """All fields as a dict (arrays are views of this output's private buffer)."""
+        d = {"t_s": self.t_s}
+        for name in OUTPUT_FIELDS:
+            d[name] = getattr(self, name)
+        d["constraint_residual_mps"] = self.constraint_residual_mps
+        return d
+
+    def __repr__(self) -> str:
+        return f"StepOutput(t_s={self.t_s!r}, ...)"
+
+
+def _field_property(k: int, name: str) -> property:
+    return property(lambda self: self._buf[..., k, :], doc=f"{name} (see class docstring)")
+
+
+for _k, _name in enumerate(OUTPUT_FIELDS):
+    setattr(StepOutput, _name, _field_property(_k, _name))
+
+
+def _check_dt(dt_s) -> float:
+    if isinstance(dt_s, bool) or not isinstance(dt_s, (int, float, np.floating)):
+        raise ValueError(f"dt_s must be a float in seconds, got {dt_s!r}")
+    dt = float(dt_s)
+    if not math.isfinite(dt) or dt <= 0.0 or dt > 0.1:
+        raise ValueError(f"dt_s must be in (0, 0.1] s, got {dt_s!r}")
+    return dt
+
+
+class _Base:
+    """Shared set-up of the single and the batch simulator (leading shape ``lead``)."""
+
+    def __init__(self, vehicle: Vehicle, dt_s: float, controller: ControllerConfig | None,
+                 lead: tuple[int, ...], initial_pose, initial_beta, initial_twist_body,
+                 tire_resistance: bool):
+        if not isinstance(vehicle, Vehicle):
+            raise ValueError(f"vehicle must be a Vehicle, got {vehicle!r}")
+        controller = ControllerConfig() if controller is None else controller
+        if not isinstance(controller, ControllerConfig):
+            raise ValueError(f"controller must be a ControllerConfig, got {controller!r}")
+        self.vehicle = vehicle
+        self.controller = controller
+        self.dt_s = _check_dt(dt_s)
+        self._lead = lead
+        n = self.n = vehicle.n_pods
+        self._pp, self._vp = pack_vehicle(vehicle)
+        batch = bool(lead)
+        pose = check_array("initial_pose", initial_pose, (3,), batch=batch)
+        beta = np.zeros(n) if initial_beta is None else check_array(
+            "initial_beta", initial_beta, (n,), batch=batch)
+        twist = check_array("initial_twist_body", initial_twist_body, (3,), batch=batch)
+        self._x0 = np.zeros(lead + (x_size(n),))
+        self._x0[..., 0:3] = pose
+        self._x0[..., x_beta(n)] = np.angle(np.exp(1j * beta))
+        self._x0[..., x_twist(n)] = twist
+        c = np.zeros(lead + (stp.ctrl_size(n),))
+        c[..., stp.C_RESIST] = 1.0 if tire_resistance else 0.0
+        c[..., stp.C_KP_S] = controller.steer_kp_Nms_per_rad
+        c[..., stp.C_KI_S] = controller.steer_ki_Nm_per_rad
+        c[..., stp.C_KP_W] = controller.wheel_kp_Nms_per_rad
+        c[..., stp.C_KI_W] = controller.wheel_ki_Nm_per_rad
+        c[..., stp.C_KAW] = controller.anti_windup_per_s
+        c[..., stp.C_KPOS] = controller.steer_position_gain_per_s
+        c[..., stp.C_LIMIT_TQ] = 1.0 if controller.limit_torque_mode else 0.0
+        self._c0 = c
+        o_x, o_ctrl, o_u, o_out, persistent, *_, scratch = stp.buffer_layout(n)
+        # One flat buffer per vehicle (state, commands, outputs; a single vehicle also keeps
+        # its scratch there): one array argument per compiled call, no allocation per step.
+        total = persistent if lead else persistent + scratch
+        self._buf = np.zeros(lead + (total,))
+        self._x = self._buf[..., o_x:o_ctrl]
+        self._c = self._buf[..., o_ctrl:o_u]
+        self._u = self._buf[..., o_u:o_out]
+        self._out2d = self._buf[..., o_out:persistent].reshape(lead + (stp.NOUT, n))
+        self._o_u, self._o_out = o_u, o_out
+        self.reset()
+
+    def _arg(self, name: str, value, tail: tuple[int, ...]) -> np.ndarray:
+        """Validate a setter argument: finite, shape tail or (B, *tail) for a batch."""
+        arr = check_array(name, value, tail, batch=bool(self._lead))
+        if arr.ndim > len(tail) and arr.shape[0] != self._lead[0]:
+            raise ValueError(f"{name} has batch size {arr.shape[0]}, expected {self._lead[0]}")
+        return arr
+
+    def _block(self, k: int) -> slice:
+        return slice(stp.C_HEAD + k * self.n, stp.C_HEAD + (k + 1) * self.n)
+
+    # -- public -------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Back to the initial state, velocity mode, zero setpoints, no wrench, t = 0."""
+        self._buf[...] = 0.0
+        self._x[...] = self._x0
+        self._c[...] = self._c0
+        self._steps = 0
+        self._refresh()
+
+    @property
+    def mode(self) -> str:
+        """``"velocity"`` (PI loops on the setpoints) or ``"torque"`` (commanded torques)."""
+        return "torque" if self._c.reshape(-1, self._c.shape[-1])[0, stp.C_MODE] else "velocity"
+
+    @property
+    def t_s(self) -> float:
+        """Simulation time, s (step count times dt, no accumulated round-off)."""
+        return self._steps * self.dt_s
+
+    @property
+    def state(self) -> SimState:
+        """A copy of the current state."""
+        n = self.n
+        xu = self._buf[..., :self._o_out].copy()  # x | ctrl | u, one copy
+        return SimState(self._steps * self.dt_s, xu[..., 0:3], xu[..., x_beta(n)],
+                        xu[..., x_phi(n)], xu[..., self._o_u:])
+
+    def set_setpoints(self, beta_dot_sp, phi_dot_sp, beta_sp=None) -> None:
+        """Velocity mode: joint-rate setpoints for the PI loops.
+
+        Parameters
+        ----------
+        beta_dot_sp, phi_dot_sp : array_like, shape (N,) (or (B, N) for a batch)
+            Steering and wheel rate setpoints, rad/s (clamped to the motor speed limits).
+        beta_sp : array_like, optional
+            Steering-angle setpoints, rad; if given, the steering rate setpoint gets the
+            correction ``steer_position_gain_per_s * wrap(beta_sp - beta)``.
+        """
+        bd = self._arg("beta_dot_sp", beta_dot_sp, (self.n,))
+        pd = self._arg("phi_dot_sp", phi_dot_sp, (self.n,))
+        bsp = None if beta_sp is None else self._arg("beta_sp", beta_sp, (self.n,))
+        self._c[..., self._block(stp.B_SP_BD)] = bd
+        self._c[..., self._block(stp.B_SP_PD)] = pd
+        if bsp is None:
+            self._c[..., stp.C_HAS_BSP] = 0.0
+        else:
+            self._c[..., self._block(stp.B_SP_B)] = bsp
+            self._c[..., stp.C_HAS_BSP] = 1.0
+        if self._c[..., stp.C_MODE].any():
+            # Entering velocity mode: start the integrators from zero (bumpless enough for a
+            # mode switch at rest; a running switch sees one PI transient).
+            self._c[..., self._block(stp.B_INT_S)] = 0.0
+            self._c[..., self._block(stp.B_INT_W)] = 0.0
+        self._c[..., stp.C_MODE] = 0.0
+
+    def set_torques(self, tau_steer, tau_wheel) -> None:
+        """Torque mode: hold these motor torques (N m, shape (N,) or (B, N)); no PI loops.
+
+        The motor limits still apply unless ``ControllerConfig.limit_torque_mode`` is False.
+        """
+        ts = self._arg("tau_steer", tau_steer, (self.n,))
+        tw = self._arg("tau_wheel", tau_wheel, (self.n,))
+        self._c[..., self._block(stp.B_CMD_TS)] = ts
+        self._c[..., self._block(stp.B_CMD_TW)] = tw
+        self._c[..., stp.C_MODE] = 1.0
+
+    def set_wrench(self, wrench, frame: str = "body") -> None:
+        """External (F_x, F_y, M_z) at O (N, N, N m), held until changed.
+
+        Parameters
+        ----------
+        wrench : array_like, shape (3,) (or (B, 3))
+        frame : {"body", "world"}
+            Axes of (F_x, F_y); a world-frame force keeps its world direction as the body turns.
+        """
+        if frame not in ("body", "world"):
+            raise ValueError(f"frame must be 'body' or 'world', got {frame!r}")
+        w = self._arg("wrench", wrench, (3,))
+        self._c[..., stp.C_FX:stp.C_MZ + 1] = w
+        self._c[..., stp.C_WFRAME] = 1.0 if frame == "world" else 0.0
+
+    def _check_n(self, n) -> int:
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ValueError(f"n must be an int >= 1, got {n!r}")
+        return int(n)
+
+    @staticmethod
+    def _raise_status(status: int) -> None:
+        if status == stp.STATUS_SINGULAR:
+            raise FloatingPointError("singular reduced mass matrix (invalid vehicle?)")
+        raise FloatingPointError(
+            "simulation state became non-finite (diverged): reduce dt_s or check the inputs"
+        )
+
+
+def _entry_point(dispatcher, args):
+    """The compiled entry of ``dispatcher`` for ``args``'s types (skips per-call dispatch).
+
+    Falls back to the dispatcher itself if numba's internals differ from what we expect.
+    """
+    try:
+        key = tuple(dispatcher.typeof_pyval(a) for a in args)
+        cres = dispatcher.overloads.get(key)
+        if cres is None:
+            dispatcher(*args[:-1], 0)  # compile (or load from the cache) with zero steps
+            cres = dispatcher.overloads.get(key)
+        return cres.entry_point if cres is not None else dispatcher
+    except Exception:  # pragma: no cover - numba internals changed
+        return dispatcher
+
+
+class Simulator(_Base):
+    """Fixed-step simulator of one vehicle.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    dt_s : float
+        Step, s (0 < dt_s <= 0.1; 1 ms is the design point).
+    controller : ControllerConfig, optional
+        PI gains; default :class:`ControllerConfig`.
+    initial_pose : array_like, shape (3,)
+        (X, Y, theta) in the world, m, m, rad.
+    initial_beta : array_like, shape (N,), optional
+        Steering angles, rad (default 0: wheels radial).
+    initial_twist_body : array_like, shape (3,)
+        Initial (v_x, v_y, omega); the joint rates follow from the constraints.
+    tire_resistance : bool
+        Include rolling and turning resistance (default True).
+    """
+
+    def __init__(self, vehicle: Vehicle, dt_s: float = 0.001,
+                 controller: ControllerConfig | None = None, initial_pose=(0.0, 0.0, 0.0),
+                 initial_beta=None, *, initial_twist_body=(0.0, 0.0, 0.0),
+                 tire_resistance: bool = True):
+        super().__init__(vehicle, dt_s, controller, (), initial_pose, initial_beta,
+                         initial_twist_body, tire_resistance)
+        self._advance = _entry_point(stp.advance, (self._pp, self._vp, self._buf, self.dt_s, 1))
+
+    def _refresh(self) -> None:
+        # Evaluate outputs at the current state (zero steps).
+        status = stp.advance(self._pp, self._vp, self._buf, self.dt_s, 0)
+        if status:
+            self._raise_status(status)
+
+    def step(self, n: int = 1) -> StepOutput:
+        """Advance ``n`` fixed steps; return the outputs of the last one (at its start).
+
+        Raises
+        ------
+        FloatingPointError
+            If the state became non-finite (the state is then left as it was).
+        """
+        if n != 1:
+            n = self._check_n(n)
+        status = self._advance(self._pp, self._vp, self._buf, self.dt_s, n)
+        if status:
+            self._raise_status(status)
+        self._steps += n
+        return StepOutput((self._steps - 1) * self.dt_s, self._out2d)
+
+
+class BatchSimulator(_Base):
+    """B independent copies of one vehicle stepped together (compiled, parallel over B).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    batch : int
+        B >= 1.
+    dt_s : float
+        Step, s.
+    controller : ControllerConfig, optional
+    initial_pose : array_like, shape (3,) or (B, 3)
+    initial_beta : array_like, shape (N,) or (B, N), optional
+    initial_twist_body : array_like, shape (3,) or (B, 3)
+    tire_resistance : bool
+    threads : int, optional
+        Worker threads (default: all CPUs); members are split into equal contiguous ranges,
+        each advanced by one compiled, GIL-free call. Results do not depend on it.
+
+    Notes
+    -----
+    Setters take (N,) (broadcast to all members) or (B, N) arrays; ``state`` and ``step``
+    outputs carry a leading B axis.
+    """
+
+    def __init__(self, vehicle: Vehicle, batch: int, dt_s: float = 0.001,
+                 controller: ControllerConfig | None = None, initial_pose=(0.0, 0.0, 0.0),
+                 initial_beta=None, *, initial_twist_body=(0.0, 0.0, 0.0),
+                 tire_resistance: bool = True, threads: int | None = None):
+        if isinstance(batch, bool) or not isinstance(batch, (int, np.integer)) or batch < 1:
+            raise ValueError(f"batch must be an int >= 1, got {batch!r}")
+        self.batch = int(batch)
+        self._status = np.zeros(self.batch, dtype=np.int64)
+        if threads is None:
+            threads = os.cpu_count() or 1
+        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+            raise ValueError(f"threads must be an int >= 1 or None, got {threads!r}")
+        self.threads = min(int(threads), self.batch)
+        edges = np.linspace(0, self.batch, self.threads + 1).astype(int)
+        self._chunks = [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+        self._pool = None
+        n = vehicle.n_pods
+        self._scratch = np.zeros((self.threads, stp.buffer_layout(n)[-1]))
+        super().__init__(vehicle, dt_s, controller, (self.batch,), initial_pose, initial_beta,
+                         initial_twist_body, tire_resistance)
+
+    def _run(self, nsteps: int) -> None:
+        if len(self._chunks) == 1:
+            stp.advance_many(self._pp, self._vp, self._buf, self._scratch[0], self.dt_s, nsteps,
+                             self._status, 0, self.batch)
+            return
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=len(self._chunks),
+                                            thread_name_prefix="omni_vehicle_batch")
+        futures = [
+            self._pool.submit(stp.advance_many, self._pp, self._vp, self._buf, self._scratch[k],
+                              self.dt_s, nsteps, self._status, a, b)
+            for k, (a, b) in enumerate(self._chunks)
+        ]
+        for f in futures:
+            f.result()
+
+    def close(self) -> None:
+        """Stop the worker threads (also done when the simulator is garbage-collected)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=False)
+            self._pool = None
+
+    def __del__(self):
+        pool = getattr(self, "_pool", None)
+        if pool is not None:
+            pool.shutdown(wait=False)
+
+    def _refresh(self) -> None:
+        self._run(0)
+        if self._status.any():
+            self._raise_status(int(self._status.max()))
+
+    def step(self, n: int = 1) -> StepOutput:
+        """Advance all members ``n`` steps; outputs (B, N) of the last one (at its start)."""
+        n = self._check_n(n)
+        self._run(n)
+        if self._status.any():
+            # Every member has advanced except the failing ones (left at their last good step).
+            self._steps += n
+            bad = np.flatnonzero(self._status)
+            raise FloatingPointError(
+                f"batch members {bad.tolist()} became non-finite or singular; they are left at "
+                "their last good step"
+            )
+        self._steps += n
+        return StepOutput((self._steps - 1) * self.dt_s, self._out2d)
+
+
+# ---------------------------------------------------------------------------------------------
+# Offline manoeuvres
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """Named time series of :func:`simulate`: K samples at step starts t = 0, k dt, ...
+
+    Each sample is consistent: the state at t_s, the command and the torques applied from t_s,
+    and the outputs at t_s.
+
+    Attributes
+    ----------
+    t_s : ndarray, shape (K,)
+    pose_world : ndarray, shape (K, 3)
+    beta, phi : ndarray, shape (K, N)
+    u : ndarray, shape (K, 3 + 2N)
+    twist_cmd : ndarray, shape (K, 3)
+        The commanded body twist (NaN where setpoints were given directly).
+    outputs : dict[str, ndarray]
+        Every :class:`StepOutput` field, shape (K, N) (``constraint_residual_mps``: (K,)).
+    """
+
+    t_s: np.ndarray
+    pose_world: np.ndarray
+    beta: np.ndarray
+    phi: np.ndarray
+    u: np.ndarray
+    twist_cmd: np.ndarray
+    outputs: dict
+
+
+def simulate(vehicle: Vehicle, *, twist_fn: Callable[[float], object] | None = None,
+             setpoint_fn: Callable[[float, SimState], tuple] | None = None,
+             duration_s: float, dt_s: float = 0.001, controller: ControllerConfig | None = None,
+             record_every: int = 1, **sim_kwargs) -> SimResult:
+    """Run a manoeuvre offline and return named time series.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    twist_fn : callable ``t_s -> (v_x, v_y, omega)``, optional
+        Commanded body twist; each step the joint setpoints are its inverse kinematics at the
+        current steering angles (what the kinematics node does).
+    setpoint_fn : callable ``(t_s, SimState) -> (beta_dot_sp, phi_dot_sp)``, optional
+        Direct joint setpoints instead of ``twist_fn`` (exactly one of the two).
+    duration_s : float
+        Simulated time, s.
+    dt_s : float
+        Step, s.
+    controller : ControllerConfig, optional
+    record_every : int
+        Record every k-th step (setpoints are still updated every step). Samples are taken at
+        step starts, so the last one is at ``duration_s - dt_s`` (or earlier).
+    **sim_kwargs
+        Passed to :class:`Simulator` (``initial_pose``, ``initial_beta``, ...).
+    """
+    if (twist_fn is None) == (setpoint_fn is None):
+        raise ValueError("give exactly one of twist_fn or setpoint_fn")
+    dt = _check_dt(dt_s)
+    if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s)
+            and duration_s > 0):
+        raise ValueError(f"duration_s must be a positive number of seconds, got {duration_s!r}")
+    if not isinstance(record_every, int) or record_every < 1:
+        raise ValueError(f"record_every must be an int >= 1, got {record_every!r}")
+    sim = Simulator(vehicle, dt, controller, **sim_kwargs)
+    nsteps = max(1, int(round(duration_s / dt)))
+    rows = []
+    st = sim.state
+    cmd = np.full(3, np.nan)
+    for k in range(nsteps):
+        t = k * dt
+        if twist_fn is not None:
+            cmd = check_array("twist_fn(t)", twist_fn(t), (3,), batch=False)
+            bd, pd = inverse_kinematics(vehicle, cmd, st.beta)
+        else:
+            bd, pd = setpoint_fn(t, st)
+        sim.set_setpoints(bd, pd)
+        out = sim.step()  # describes time t: state st, torques held over [t, t + dt)
+        if k % record_every == 0:
+            rows.append((st, cmd, out))
+        st = sim.state
+    outputs = {name: np.array([o.as_dict()[name] for _, _, o in rows])
+               for name in (*OUTPUT_FIELDS, "constraint_residual_mps")}
+    return SimResult(
+        t_s=np.array([s.t_s for s, _, _ in rows]),
+        pose_world=np.array([s.pose_world for s, _, _ in rows]),
+        beta=np.array([s.beta for s, _, _ in rows]),
+        phi=np.array([s.phi for s, _, _ in rows]),
+        u=np.array([s.u for s, _, _ in rows]),
+        twist_cmd=np.array([c for _, c, _ in rows]),
+        outputs=outputs,
+    )

@@ -1,0 +1,568 @@
+"""Vehicle description: frozen, validated dataclasses and the YAML loader.
+
+A :class:`Vehicle` is N >= 3 :class:`Pod` s (powered casters, each a steering motor and a wheel
+motor) on a rigid chassis carrying a payload. Every field is SI with the unit in its name. The
+defaults are the vehicle of ``../shared/ERRATA.md`` ("Default vehicle"): the paper's 5000 lb
+machine (four 250 lb pods) with its 10,000 lb payload.
+
+Validation happens in ``__post_init__``: a wrong value raises :class:`ValueError` naming the
+field, the value and the rule (``"pods[2].offset_m must be > 0, got -0.1"``); unknown YAML keys
+are rejected by name.
+
+YAML layout (the ``vehicle`` section; a ROS params file ``/**: ros__parameters: vehicle: ...``
+is accepted too). Only scalars, scalar lists and nested maps are used, so the section is a valid
+ROS 2 parameter tree (``vehicle.pods.defaults.offset_m``, ...)::
+
+    vehicle:
+      chassis_mass_kg: 1814.37
+      ...
+      material: {youngs_modulus_Pa: 63430000.0, ...}
+      pods:
+        defaults: {offset_m: 0.15, tire: {...}, steer_motor: {...}, ...}
+        pod1: {position_m: [1.0, 0.6]}
+        pod2: {position_m: [-1.0, 0.6]}
+        ...
+
+``pods`` may also be a list of pod maps (Python use). Per-pod keys override ``defaults``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+#: Pound to kilogram (exact).
+LB_KG = 0.45359237
+#: Pounds per square inch to pascal.
+PSI_PA = 6894.757293168361
+#: 1 mph in m/s: the paper's top speed.
+MPH_MPS = 0.44704
+
+ROLLING_COEFFICIENTS = {
+    # Eq. 25 as derived in the text (rolled angle 2 x_0 / R_o per load cycle): 2^(-5/3).
+    "derived": 2.0 ** (-5.0 / 3.0),
+    # Eq. 25 as printed: sqrt(1/2) cbrt(1/sqrt 2) = 2^(-2/3) (reproduces the paper's numbers).
+    "printed": 2.0 ** (-2.0 / 3.0),
+}
+
+
+def _check_positive(name: str, value: float, *, allow_zero: bool = False) -> None:
+    _check_finite(name, value)
+    if allow_zero:
+        if value < 0.0:
+            raise ValueError(f"{name} must be >= 0, got {value!r}")
+    elif value <= 0.0:
+        raise ValueError(f"{name} must be > 0, got {value!r}")
+
+
+def _check_finite(name: str, value: Any) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
+    if not math.isfinite(float(value)):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+
+
+def _set(obj: Any, name: str, value: Any) -> None:
+    object.__setattr__(obj, name, value)
+
+
+def _prefix_errors(prefix: str, fn, *args, **kwargs):
+    """Call ``fn``; re-raise its ValueError with ``prefix`` in front of the field name."""
+    try:
+        return fn(*args, **kwargs)
+    except ValueError as exc:
+        raise ValueError(f"{prefix}{exc}") from None
+
+
+# ---------------------------------------------------------------------------------------------
+# Dataclasses
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MotorLimits:
+    """Limits of one joint motor, at the joint (after any gearbox).
+
+    Attributes
+    ----------
+    torque_Nm : float
+        Peak torque magnitude, N m (> 0).
+    speed_radps : float
+        Maximum joint speed, rad/s (> 0): no torque is produced that drives the joint further
+        past it; velocity setpoints are clamped to it.
+    power_W : float
+        Maximum mechanical power ``|tau * omega|``, W (> 0).
+    """
+
+    torque_Nm: float
+    speed_radps: float
+    power_W: float
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            _check_positive(f.name, getattr(self, f.name))
+            _set(self, f.name, float(getattr(self, f.name)))
+
+
+# Default motor limits, justified from the default vehicle's numbers:
+# - Wheel speed: 1 mph = 0.447 m/s over r = 0.2032 m is 2.2 rad/s; a spin of 0.3 rad/s adds
+#   ~0.35 m/s at the corners (|p| ~ 1.2 m), so 4.0 rad/s (0.81 m/s at the tread) leaves margin.
+# - Wheel torque: traction is mu F_z = 0.57 * 16.7 kN = 9.5 kN per wheel, i.e. 1930 N m at the
+#   axle. 1000 N m per wheel (4.9 kN, about half the traction) gives 4 * 4.9 kN / 6804 kg =
+#   2.9 m/s^2 (0 -> 1 mph in 0.16 s) and cannot break traction on level ground at even load.
+# - Wheel power: 1000 N m at 2.2 rad/s is 2.2 kW; 2.5 kW lets full torque reach top speed.
+# - Steer speed: the lateral row needs beta_dot up to |v| / d = 0.447 / 0.15 = 3 rad/s, plus the
+#   body yaw rate, so 6.0 rad/s.
+# - Steer torque: the turning friction torque is ~140 N m at static load (Eq. 30) and the lateral
+#   ground force per wheel is steer torque / d (1.5 kN of lateral push per wheel at 0.9 m/s^2 is
+#   230 N m), so 500 N m.
+# - Steer power: 500 N m at 3 rad/s = 1.5 kW.
+DEFAULT_WHEEL_MOTOR = MotorLimits(torque_Nm=1000.0, speed_radps=4.0, power_W=2500.0)
+DEFAULT_STEER_MOTOR = MotorLimits(torque_Nm=500.0, speed_radps=6.0, power_W=1500.0)
+
+
+@dataclass(frozen=True)
+class Tire:
+    """Press-on tire geometry (paper Sec. 4.1, Fig. 11).
+
+    Attributes
+    ----------
+    outer_radius_m : float
+        R_o, m.
+    inner_radius_m : float
+        R_i, m (0 < R_i < R_o); the tread thickness is t = R_o - R_i.
+    width_m : float
+        Tread width w, m.
+    """
+
+    outer_radius_m: float = 0.2032
+    inner_radius_m: float = 0.1651
+    width_m: float = 0.127
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            _check_positive(f.name, getattr(self, f.name))
+            _set(self, f.name, float(getattr(self, f.name)))
+        if self.inner_radius_m >= self.outer_radius_m:
+            raise ValueError(
+                f"inner_radius_m must be < outer_radius_m ({self.outer_radius_m!r}), "
+                f"got {self.inner_radius_m!r}"
+            )
+
+
+@dataclass(frozen=True)
+class TireMaterial:
+    """Tread material (paper Sec. 4.1: Kastalon KAS67591AG polyurethane).
+
+    Attributes
+    ----------
+    youngs_modulus_Pa : float
+        E, Pa (9200 psi = 63.43 MPa).
+    poisson_ratio : float
+        nu, in [0, 0.5) (0.48 assumed); shear modulus G = E / (2 (1 + nu)) (Eq. 27).
+    hysteresis : float
+        Fraction of strain energy lost per load cycle, in [0, 1] (0.092).
+    friction_coefficient : float
+        mu, > 0 (0.57): traction limit mu F_z and the sliding turning friction (Eq. 30).
+    """
+
+    youngs_modulus_Pa: float = 63.43e6  # 9200 psi
+    poisson_ratio: float = 0.48
+    hysteresis: float = 0.092
+    friction_coefficient: float = 0.57
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            _check_finite(f.name, getattr(self, f.name))
+            _set(self, f.name, float(getattr(self, f.name)))
+        _check_positive("youngs_modulus_Pa", self.youngs_modulus_Pa)
+        if not 0.0 <= self.poisson_ratio < 0.5:
+            raise ValueError(f"poisson_ratio must be in [0, 0.5), got {self.poisson_ratio!r}")
+        if not 0.0 <= self.hysteresis <= 1.0:
+            raise ValueError(f"hysteresis must be in [0, 1], got {self.hysteresis!r}")
+        _check_positive("friction_coefficient", self.friction_coefficient)
+
+
+@dataclass(frozen=True)
+class Pod:
+    """One OCILOW wheel pod (ERRATA.md conventions).
+
+    Attributes
+    ----------
+    position_m : tuple[float, float]
+        Steering axis s_i = L_i (cos a_i, sin a_i) in the body frame, m; not at the origin
+        (beta_i is measured from the radial direction a_i).
+    offset_m : float
+        d_i > 0, m: steering axis to wheel contact point, along the heading h_i.
+    wheel_radius_m : float
+        r_i > 0, m (the rolling radius; normally the tire's R_o).
+    tire : Tire
+        Tire geometry.
+    mass_kg : float
+        Pod mass (steering housing, wheel, motors), kg (>= 0).
+    com_offset_m : float or None
+        Pod centre of mass along h_i from the steering axis, m; ``None`` means at the wheel
+        centre (= ``offset_m``), which is the default vehicle.
+    yaw_inertia_kgm2 : float
+        Pod yaw inertia about its centre of mass, kg m^2 (> 0); acts on the pod's absolute yaw
+        rate theta_dot + beta_dot_i (ERRATA Eq. 9).
+    spin_inertia_kgm2 : float
+        Wheel spin inertia about the axle, kg m^2 (> 0).
+    steer_motor, wheel_motor : MotorLimits
+        Motor limits of the steering and the wheel joint.
+    """
+
+    position_m: tuple[float, float]
+    offset_m: float = 0.15
+    wheel_radius_m: float = 0.2032
+    tire: Tire = field(default_factory=Tire)
+    mass_kg: float = 250.0 * LB_KG
+    com_offset_m: float | None = None
+    yaw_inertia_kgm2: float = 4.0
+    spin_inertia_kgm2: float = 0.6
+    steer_motor: MotorLimits = DEFAULT_STEER_MOTOR
+    wheel_motor: MotorLimits = DEFAULT_WHEEL_MOTOR
+
+    def __post_init__(self) -> None:
+        pos = self.position_m
+        try:
+            pos = tuple(pos)
+        except TypeError:
+            raise ValueError(f"position_m must be a pair (x, y) in m, got {pos!r}") from None
+        if len(pos) != 2:
+            raise ValueError(f"position_m must be a pair (x, y) in m, got {self.position_m!r}")
+        for k, v in enumerate(pos):
+            _check_finite(f"position_m[{k}]", v)
+        pos = (float(pos[0]), float(pos[1]))
+        if math.hypot(*pos) <= 1e-9:
+            raise ValueError(
+                f"position_m must not be at the origin (beta is measured from the radial "
+                f"direction), got {self.position_m!r}"
+            )
+        _set(self, "position_m", pos)
+        for name in ("offset_m", "wheel_radius_m", "yaw_inertia_kgm2", "spin_inertia_kgm2"):
+            _check_positive(name, getattr(self, name))
+            _set(self, name, float(getattr(self, name)))
+        _check_positive("mass_kg", self.mass_kg, allow_zero=True)
+        _set(self, "mass_kg", float(self.mass_kg))
+        if self.com_offset_m is None:
+            _set(self, "com_offset_m", self.offset_m)
+        else:
+            _check_finite("com_offset_m", self.com_offset_m)
+            _set(self, "com_offset_m", float(self.com_offset_m))
+        for name, cls in (("tire", Tire), ("steer_motor", MotorLimits),
+                          ("wheel_motor", MotorLimits)):
+            if not isinstance(getattr(self, name), cls):
+                raise ValueError(f"{name} must be a {cls.__name__}, got {getattr(self, name)!r}")
+
+    @property
+    def radius_m(self) -> float:
+        """L_i = |s_i|, m."""
+        return math.hypot(*self.position_m)
+
+    @property
+    def angle_rad(self) -> float:
+        """a_i, the direction of s_i in the body frame, rad."""
+        return math.atan2(self.position_m[1], self.position_m[0])
+
+
+_DEFAULT_POSITIONS = ((1.0, 0.6), (-1.0, 0.6), (-1.0, -0.6), (1.0, -0.6))
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """The whole vehicle: N >= 3 pods on a rigid chassis with a payload.
+
+    The chassis has its centre of mass at the body origin O; the payload is a rigid mass with
+    its centre of mass at ``payload_com_m`` = (x_c, y_c) (Eq. 21); each pod's centre of mass moves
+    with its steering angle. Wheel loads use the total mass (chassis + payload + pods) at the
+    actual combined centre of mass.
+
+    Attributes
+    ----------
+    pods : tuple[Pod, ...]
+        N >= 3 pods, numbered counter-clockwise by convention (pod1 = front-left).
+    chassis_mass_kg : float
+        Chassis mass without pods and payload, kg (> 0).
+    chassis_yaw_inertia_kgm2 : float
+        Chassis yaw inertia about O, kg m^2 (> 0).
+    payload_mass_kg : float
+        Payload mass, kg (>= 0).
+    payload_yaw_inertia_kgm2 : float
+        Payload yaw inertia about its own centre of mass, kg m^2 (>= 0).
+    payload_com_m : tuple[float, float]
+        Payload centre of mass (x_c, y_c) in the body frame, m.
+    material : TireMaterial
+        Tread material, shared by all tires.
+    gravity_mps2 : float
+        g, m/s^2 (> 0).
+    rolling_coefficient : str
+        Eq. 25 coefficient: ``"derived"`` (2^-5/3 = 0.315, default, ERRATA) or ``"printed"``
+        (2^-2/3 = 0.630, the paper's numbers).
+    resistance_smoothing_radps : float
+        Rate scale eps (> 0), rad/s, of the smooth sign x / sqrt(x^2 + eps^2) that the rolling
+        and turning resistances use near zero speed (no chattering, no division by zero). Near
+        rest the sliding turning friction acts like a damper tau_fric / eps on each pod's yaw
+        rate; smaller eps makes the ODE stiffer. RK4 stays stable while roughly
+        N tau_fric dt / (m d^2 eps) < 2.8: the default 0.01 rad/s gives ~0.4 at dt = 1 ms.
+    """
+
+    pods: tuple[Pod, ...] = tuple(Pod(position_m=p) for p in _DEFAULT_POSITIONS)
+    chassis_mass_kg: float = 4000.0 * LB_KG
+    # Yaw inertias: the 2.4 m x 1.5 m slab of ERRATA.md, m (a^2 + b^2) / 12, split by mass;
+    # together 4238.8 kg m^2.
+    chassis_yaw_inertia_kgm2: float = 1211.0916
+    payload_mass_kg: float = 10000.0 * LB_KG
+    payload_yaw_inertia_kgm2: float = 3027.7291
+    payload_com_m: tuple[float, float] = (0.0, 0.0)
+    material: TireMaterial = field(default_factory=TireMaterial)
+    gravity_mps2: float = 9.80665
+    rolling_coefficient: str = "derived"
+    resistance_smoothing_radps: float = 0.01
+
+    def __post_init__(self) -> None:
+        pods = self.pods
+        if isinstance(pods, (str, bytes)) or not hasattr(pods, "__len__"):
+            raise ValueError(f"pods must be a sequence of Pod, got {pods!r}")
+        pods = tuple(pods)
+        if len(pods) < 3:
+            raise ValueError(
+                f"pods must have at least 3 pods (3 DOF from 2N constraints), got {len(pods)}"
+            )
+        for i, p in enumerate(pods):
+            if not isinstance(p, Pod):
+                raise ValueError(f"pods[{i}] must be a Pod, got {p!r}")
+        _set(self, "pods", pods)
+        _check_positive("chassis_mass_kg", self.chassis_mass_kg)
+        _check_positive("chassis_yaw_inertia_kgm2", self.chassis_yaw_inertia_kgm2)
+        _check_positive("payload_mass_kg", self.payload_mass_kg, allow_zero=True)
+        _check_positive("payload_yaw_inertia_kgm2", self.payload_yaw_inertia_kgm2,
+                        allow_zero=True)
+        _check_positive("gravity_mps2", self.gravity_mps2)
+        _check_positive("resistance_smoothing_radps", self.resistance_smoothing_radps)
+        for name in ("chassis_mass_kg", "chassis_yaw_inertia_kgm2", "payload_mass_kg",
+                     "payload_yaw_inertia_kgm2", "gravity_mps2", "resistance_smoothing_radps"):
+            _set(self, name, float(getattr(self, name)))
+        com = self.payload_com_m
+        try:
+            com = tuple(com)
+        except TypeError:
+            raise ValueError(f"payload_com_m must be a pair (x_c, y_c) in m, got {com!r}") from None
+        if len(com) != 2:
+            raise ValueError(f"payload_com_m must be a pair (x_c, y_c) in m, got {com!r}")
+        for k, v in enumerate(com):
+            _check_finite(f"payload_com_m[{k}]", v)
+        _set(self, "payload_com_m", (float(com[0]), float(com[1])))
+        if not isinstance(self.material, TireMaterial):
+            raise ValueError(f"material must be a TireMaterial, got {self.material!r}")
+        if self.rolling_coefficient not in ROLLING_COEFFICIENTS:
+            raise ValueError(
+                f"rolling_coefficient must be one of {sorted(ROLLING_COEFFICIENTS)}, "
+                f"got {self.rolling_coefficient!r}"
+            )
+        # Eq. 21 needs the contact points to span the plane; collinear steering axes cannot
+        # carry a moment about that line.
+        xy = np.array([p.position_m for p in pods])
+        centred = xy - xy.mean(axis=0)
+        sv = np.linalg.svd(centred, compute_uv=False)
+        if sv[-1] <= 1e-6 * max(sv[0], 1e-12):
+            raise ValueError(
+                "pods[*].position_m must not be collinear (the vehicle would tip over), "
+                f"got {[p.position_m for p in pods]}"
+            )
+
+    # -- derived quantities --------------------------------------------------------------------
+    @property
+    def n_pods(self) -> int:
+        """Number of pods N."""
+        return len(self.pods)
+
+    @property
+    def total_mass_kg(self) -> float:
+        """Chassis + payload + pods, kg (the m of Eq. 21)."""
+        return self.chassis_mass_kg + self.payload_mass_kg + sum(p.mass_kg for p in self.pods)
+
+    @property
+    def rolling_coefficient_value(self) -> float:
+        """Numerical Eq. 25 coefficient for :attr:`rolling_coefficient`."""
+        return ROLLING_COEFFICIENTS[self.rolling_coefficient]
+
+    # -- constructors --------------------------------------------------------------------------
+    @classmethod
+    def default(cls) -> Vehicle:
+        """The default vehicle of ERRATA.md (4 pods, 6803.9 kg total)."""
+        return cls()
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Vehicle:
+        """Build a vehicle from a ``vehicle`` mapping (see the module docstring for the layout).
+
+        Missing keys take the defaults; unknown keys raise ``ValueError`` naming them.
+        """
+        return _vehicle_from_mapping(d, "vehicle")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The mapping :meth:`from_dict` reads (pods as a list), plain Python types."""
+        d = dataclasses.asdict(self)
+        d["pods"] = [_plain(p) for p in d["pods"]]
+        return _plain(d)
+
+    def replace(self, **changes: Any) -> Vehicle:
+        """A copy with some fields changed (``dataclasses.replace``)."""
+        return dataclasses.replace(self, **changes)
+
+
+def _plain(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    return x
+
+
+# ---------------------------------------------------------------------------------------------
+# Mapping -> dataclasses
+# ---------------------------------------------------------------------------------------------
+
+
+def _require_mapping(path: str, value: Any) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{path} must be a mapping, got {value!r}")
+    return value
+
+
+def _reject_unknown(path: str, d: Mapping[str, Any], known: set[str]) -> None:
+    unknown = sorted(str(k) for k in d if k not in known)
+    if unknown:
+        raise ValueError(
+            f"{path}: unknown key(s) {', '.join(unknown)}; known keys: {', '.join(sorted(known))}"
+        )
+
+
+def _simple_from_mapping(cls, d: Any, path: str):
+    d = _require_mapping(path, d)
+    names = {f.name for f in dataclasses.fields(cls)}
+    _reject_unknown(path, d, names)
+    return _prefix_errors(f"{path}.", cls, **dict(d))
+
+
+_POD_NESTED = {"tire": Tire, "steer_motor": MotorLimits, "wheel_motor": MotorLimits}
+_POD_DEFAULTS = {"tire": Tire(), "steer_motor": DEFAULT_STEER_MOTOR,
+                 "wheel_motor": DEFAULT_WHEEL_MOTOR}
+
+
+def _merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for k, v in over.items():
+        if k in _POD_NESTED and isinstance(v, Mapping) and isinstance(out.get(k), Mapping):
+            out[k] = {**out[k], **v}
+        else:
+            out[k] = v
+    return out
+
+
+def _pod_from_mapping(d: Mapping[str, Any], path: str) -> Pod:
+    names = {f.name for f in dataclasses.fields(Pod)}
+    _reject_unknown(path, d, names)
+    kwargs: dict[str, Any] = {}
+    for k, v in d.items():
+        if k in _POD_NESTED:
+            # A partial map completes from the pod's default (e.g. only torque_Nm given).
+            base = dataclasses.asdict(_POD_DEFAULTS[k])
+            v = _require_mapping(f"{path}.{k}", v)
+            _reject_unknown(f"{path}.{k}", v, set(base))
+            kwargs[k] = _simple_from_mapping(_POD_NESTED[k], {**base, **v}, f"{path}.{k}")
+        else:
+            kwargs[k] = v
+    if "position_m" not in kwargs:
+        raise ValueError(f"{path}.position_m is required (steering axis (x, y) in m)")
+    return _prefix_errors(f"{path}.", Pod, **kwargs)
+
+
+def _pods_from_value(value: Any, path: str) -> tuple[Pod, ...]:
+    if isinstance(value, Mapping):
+        defaults = _require_mapping(f"{path}.defaults", value.get("defaults", {}))
+        keys = [k for k in value if k != "defaults"]
+        bad = [k for k in keys if not re.fullmatch(r"pod[1-9][0-9]*", str(k))]
+        if bad:
+            raise ValueError(
+                f"{path}: unknown key(s) {', '.join(map(str, bad))}; expected 'defaults' and "
+                "'pod1', 'pod2', ..."
+            )
+        numbers = sorted(int(str(k)[3:]) for k in keys)
+        if numbers != list(range(1, len(numbers) + 1)):
+            raise ValueError(f"{path}: pods must be numbered pod1..podN without gaps, got "
+                             f"{sorted(map(str, keys))}")
+        items = []
+        for n in numbers:
+            over = _require_mapping(f"{path}.pod{n}", value[f"pod{n}"])
+            items.append((f"{path}.pod{n}", _merge(defaults, over)))
+    elif isinstance(value, (list, tuple)):
+        items = [(f"{path}[{i}]", _require_mapping(f"{path}[{i}]", v))
+                 for i, v in enumerate(value)]
+    else:
+        raise ValueError(f"{path} must be a mapping (defaults, pod1, ...) or a list, got {value!r}")
+    return tuple(_pod_from_mapping(d, p) for p, d in items)
+
+
+def _vehicle_from_mapping(d: Any, path: str) -> Vehicle:
+    d = _require_mapping(path, d)
+    names = {f.name for f in dataclasses.fields(Vehicle)}
+    _reject_unknown(path, d, names)
+    kwargs = dict(d)
+    if "pods" in kwargs:
+        kwargs["pods"] = _pods_from_value(kwargs["pods"], f"{path}.pods")
+    if "material" in kwargs:
+        kwargs["material"] = _simple_from_mapping(TireMaterial, kwargs["material"],
+                                                  f"{path}.material")
+    return _prefix_errors(f"{path}.", Vehicle, **kwargs)
+
+
+def load_vehicle(path: str | os.PathLike[str]) -> Vehicle:
+    """Read a vehicle from YAML.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A YAML file with a top-level ``vehicle`` mapping, or a ROS 2 params file whose
+        ``/**: ros__parameters:`` (or ``<node>: ros__parameters:``) holds ``vehicle``.
+
+    Returns
+    -------
+    Vehicle
+
+    Raises
+    ------
+    ValueError
+        If the file has no ``vehicle`` section, or a key is unknown, or a value breaks a rule
+        (the message names the key, e.g. ``vehicle.pods.pod2.offset_m must be > 0, got -0.1``).
+    """
+    import yaml
+
+    with open(path, encoding="utf-8") as fh:
+        doc = yaml.safe_load(fh)
+    section = _find_vehicle_section(doc)
+    if section is None:
+        raise ValueError(f"{os.fspath(path)}: no 'vehicle' section (top level or under "
+                         "'<node>: ros__parameters:')")
+    return _vehicle_from_mapping(section, "vehicle")
+
+
+def _find_vehicle_section(doc: Any) -> Any:
+    if not isinstance(doc, Mapping):
+        return None
+    if "vehicle" in doc:
+        return doc["vehicle"]
+    for value in doc.values():
+        if isinstance(value, Mapping):
+            params = value.get("ros__parameters")
+            if isinstance(params, Mapping) and "vehicle" in params:
+                return params["vehicle"]
+    return None

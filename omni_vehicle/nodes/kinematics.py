@@ -1,0 +1,434 @@
+"""Kinematics node: ``cmd_vel`` -> per-pod steering and wheel rate setpoints.
+
+Subscribes ``cmd_vel`` (geometry_msgs/Twist, or TwistStamped with ``cmd_vel_stamped:=true``; body
+axes, REP 103) and ``joint_states`` (the current steering angles beta_i, looked up by name).
+Every ``1 / rate_hz`` of the node clock (``use_sim_time`` works) it ramps the executed twist
+towards the command within the acceleration limits, solves the model's inverse kinematics at the
+current beta, scales the whole twist down if a joint limit would be exceeded
+(:mod:`omni_vehicle.ros.twist_limits`), and publishes
+
+- ``pod_setpoints`` (sensor_msgs/JointState): ``velocity`` = beta_dot / phi_dot setpoints, rad/s,
+  ``position`` = the beta the setpoints were computed for (steer joints) and NaN (wheels);
+- ``cmd_vel_limited`` (same type as the input): the twist actually executed;
+- ``/diagnostics``: status ``omni_vehicle/kinematics`` with counters of rejected messages.
+
+Safe reactions: until the first joint_states, and whenever the last one is older than
+``joint_states_timeout_s`` (plant stopped), it publishes zero setpoints and says so once; a
+command older than ``cmd_vel_timeout_s`` (receipt time, or ``header.stamp`` in stamped mode)
+ramps to zero within the acceleration limits; a message with NaN/inf fields is ignored with a
+throttled warning naming the field, and the last valid command is kept until the timeout.
+
+Lockstep simulation (plant ``lockstep:=true``): when a joint_states message arrives stamped
+exactly at the time of the last control period (it was published after that period's tick), the
+period is recomputed with the new beta and its setpoints are published again with the same
+stamp, so the setpoints for sim time t always use beta(t) whatever the order of arrival.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Twist, TwistStamped
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from omni_vehicle.model import inverse_kinematics
+from omni_vehicle.ros.conversions import (
+    OK,
+    WARN,
+    JointLayout,
+    MessageError,
+    array_to_twist,
+    array_to_twist_stamped,
+    diagnostic_array,
+    diagnostic_status,
+    ns_to_stamp,
+    stamp_to_ns,
+    twist_to_array,
+)
+from omni_vehicle.ros.diagnostics import ThrottledWarnings
+from omni_vehicle.ros.params import ConfigError, declare_config, load_node_vehicle, ros_param
+from omni_vehicle.ros.runner import run_node
+from omni_vehicle.ros.twist_limits import limit_command
+
+STATUS_NAME = "omni_vehicle/kinematics"
+
+
+@dataclasses.dataclass(frozen=True)
+class KinematicsConfig:
+    """Parameters of the kinematics node (one ROS parameter per field)."""
+
+    vehicle_file: str = ros_param(
+        "",
+        "Vehicle YAML (a `vehicle` section); '' = the shipped navy_vehicle.yaml. A different "
+        "vehicle than the plant's gives setpoints that make the wheels fight.",
+    )
+    rate_hz: float = ros_param(
+        100.0,
+        "Control rate on the node clock. Set it equal to the plant's publish_rate_hz for "
+        "lockstep runs; too low makes direction changes jerky.",
+        unit="Hz",
+        low=1.0,
+        high=1000.0,
+    )
+    cmd_vel_stamped: bool = ros_param(
+        False,
+        "Take geometry_msgs/TwistStamped on cmd_vel (staleness from header.stamp) instead of "
+        "Twist. A mismatch with the publisher's type means no command is ever received.",
+    )
+    cmd_vel_timeout_s: float = ros_param(
+        0.5,
+        "Age after which the command is considered lost and the twist ramps to zero; 0 "
+        "disables the timeout (the vehicle keeps driving if the sender dies).",
+        unit="s",
+        low=0.0,
+        high=3600.0,
+        read_only=False,
+    )
+    joint_states_timeout_s: float = ros_param(
+        0.5,
+        "Age of the last joint_states after which the steering angles are considered lost "
+        "(plant stopped): zero setpoints, a WARN, until they resume; 0 disables (setpoints "
+        "would be computed for stale angles).",
+        unit="s",
+        low=0.0,
+        high=3600.0,
+        read_only=False,
+    )
+    max_wheel_speed_radps: float = ros_param(
+        0.0,
+        "Largest wheel rate |phi_dot| a setpoint may ask for; the whole twist is scaled down "
+        "to respect it. 0 = the vehicle file's wheel motor speed limit; values above it are "
+        "capped to it (the plant would otherwise clip joints one by one).",
+        unit="rad/s",
+        low=0.0,
+        high=1000.0,
+        read_only=False,
+    )
+    max_steer_rate_radps: float = ros_param(
+        0.0,
+        "Largest steering rate |beta_dot| a setpoint may ask for (a direction change at speed "
+        "|v| needs up to |v| / d); 0 = the vehicle file's steering motor speed limit. Too low "
+        "makes the vehicle slow down hard on every direction change.",
+        unit="rad/s",
+        low=0.0,
+        high=1000.0,
+        read_only=False,
+    )
+    max_linear_accel_mps2: float = ros_param(
+        1.0,
+        "Largest change rate of |(v_x, v_y)| of the executed twist. Too high asks for more "
+        "traction than the tires have (watch the plant's traction diagnostics).",
+        unit="m/s^2",
+        low=0.0,
+        high=100.0,
+        read_only=False,
+    )
+    max_angular_accel_radps2: float = ros_param(
+        1.0,
+        "Largest change rate of the executed yaw rate omega.",
+        unit="rad/s^2",
+        low=0.0,
+        high=100.0,
+        read_only=False,
+    )
+    base_frame_id: str = ros_param(
+        "base_link",
+        "frame_id of cmd_vel_limited in stamped mode when the command has none.",
+    )
+    diagnostics_period_s: float = ros_param(
+        1.0,
+        "Period of the /diagnostics status, on the node clock.",
+        unit="s",
+        low=0.01,
+        high=60.0,
+    )
+
+    def __post_init__(self):
+        for name in (
+            "rate_hz",
+            "max_linear_accel_mps2",
+            "max_angular_accel_radps2",
+            "diagnostics_period_s",
+        ):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value <= 0.0:
+                raise ValueError(f"{name} must be > 0, got {value!r}")
+        for name in (
+            "cmd_vel_timeout_s",
+            "joint_states_timeout_s",
+            "max_wheel_speed_radps",
+            "max_steer_rate_radps",
+        ):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0.0:
+                raise ValueError(f"{name} must be >= 0, got {value!r}")
+
+
+class KinematicsNode(Node):
+    """cmd_vel -> pod_setpoints through the model's inverse kinematics (see module docstring).
+
+    Parameters
+    ----------
+    node_name : str
+        Node name (default ``kinematics``).
+    **kwargs
+        Passed to :class:`rclpy.node.Node` (``context``, ``namespace``, ``cli_args``,
+        ``parameter_overrides``, ...).
+
+    Raises
+    ------
+    ConfigError
+        Invalid parameters or vehicle file (the message says what to fix).
+    """
+
+    def __init__(self, node_name: str = "kinematics", **kwargs):
+        super().__init__(node_name, **kwargs)
+        try:
+            self._config = declare_config(self, KinematicsConfig, on_change=self._on_config)
+            self._vehicle = load_node_vehicle(self, self._config.vehicle_file)
+        except ConfigError:
+            self.destroy_node()
+            raise
+        n = self._vehicle.n_pods
+        inverse_kinematics(self._vehicle, np.zeros(3), np.zeros(n))  # compile before the 1st tick
+        self._layout = JointLayout(n)
+        self._period_s = 1.0 / self._config.rate_hz
+        self._wheel_motor_radps = min(p.wheel_motor.speed_radps for p in self._vehicle.pods)
+        self._steer_motor_radps = min(p.steer_motor.speed_radps for p in self._vehicle.pods)
+        self._limits = self._effective_limits(self._config)
+
+        self._warnings = ThrottledWarnings(self.get_logger())
+        self._beta: np.ndarray | None = None
+        self._beta_time_ns = 0
+        self._beta_stale = False
+        self._cmd: np.ndarray | None = None
+        self._cmd_time_ns = 0
+        self._cmd_frame = self._config.base_frame_id
+        self._twist = np.zeros(3)
+        self._tick: tuple[int, np.ndarray, np.ndarray] | None = None
+        self._last = None  # LimitedCommand of the last period
+        self._timed_out = False
+        self._said_waiting = False
+        self._nan_wheels = np.full(n, np.nan)
+        self._zeros = np.zeros(n)
+        self._reported_rejections = 0
+
+        twist_type = TwistStamped if self._config.cmd_vel_stamped else Twist
+        self._setpoint_pub = self.create_publisher(JointState, "pod_setpoints", 10)
+        self._limited_pub = self.create_publisher(twist_type, "cmd_vel_limited", 10)
+        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_subscription(twist_type, "cmd_vel", self._on_cmd_vel, 10)
+        self.create_subscription(JointState, "joint_states", self._on_joint_states, 10)
+        self.create_timer(self._period_s, self._on_tick)
+        self.create_timer(self._config.diagnostics_period_s, self._publish_diagnostics)
+        self.get_logger().info(
+            f"{n} pods at {self._config.rate_hz:g} Hz; limits: wheel "
+            f"{self._limits['max_wheel_speed_radps']:g} rad/s, steer "
+            f"{self._limits['max_steer_rate_radps']:g} rad/s, "
+            f"{self._config.max_linear_accel_mps2:g} m/s^2, "
+            f"{self._config.max_angular_accel_radps2:g} rad/s^2"
+        )
+
+    # ---------------------------------------------------------------------------- properties
+    @property
+    def config(self) -> KinematicsConfig:
+        """The validated parameters in force."""
+        return self._config
+
+    @property
+    def vehicle(self):
+        """The model ``Vehicle`` the setpoints are computed for."""
+        return self._vehicle
+
+    @property
+    def limits(self) -> dict[str, float]:
+        """Limits in force (motor limits substituted for 0), keyword arguments of limit_command."""
+        return dict(self._limits)
+
+    @property
+    def rejected_messages(self) -> dict[str, int]:
+        """Counts of ignored messages per topic (``cmd_vel``, ``joint_states``)."""
+        return dict(self._warnings.counts)
+
+    @property
+    def has_command(self) -> bool:
+        """True once a valid cmd_vel has been received."""
+        return self._cmd is not None
+
+    # ---------------------------------------------------------------------------- parameters
+    def _effective_limits(self, config: KinematicsConfig) -> dict[str, float]:
+        limits = {}
+        for name, motor, what in (
+            ("max_wheel_speed_radps", self._wheel_motor_radps, "wheel"),
+            ("max_steer_rate_radps", self._steer_motor_radps, "steering"),
+        ):
+            value = getattr(config, name)
+            if value == 0.0:
+                value = motor
+            elif value > motor:
+                self.get_logger().warning(
+                    f"{name} = {value:g} exceeds the {what} motor speed limit {motor:g} rad/s "
+                    "of the vehicle file; using the motor limit"
+                )
+                value = motor
+            limits[name] = float(value)
+        limits["max_linear_accel_mps2"] = config.max_linear_accel_mps2
+        limits["max_angular_accel_radps2"] = config.max_angular_accel_radps2
+        return limits
+
+    def _on_config(self, config: KinematicsConfig) -> None:
+        self._config = config
+        self._limits = self._effective_limits(config)
+
+    # ---------------------------------------------------------------------------- callbacks
+    def _on_cmd_vel(self, msg) -> None:
+        try:
+            twist = twist_to_array(msg)
+        except MessageError as exc:
+            self._warnings.warn(
+                "cmd_vel", f"cmd_vel ignored, {exc}; keeping the last valid command"
+            )
+            return
+        now_ns = self.get_clock().now().nanoseconds
+        t_ns = now_ns
+        if self._config.cmd_vel_stamped:
+            stamp_ns = stamp_to_ns(msg.header.stamp)
+            if msg.header.frame_id:
+                self._cmd_frame = msg.header.frame_id
+            ahead_s = (stamp_ns - now_ns) * 1e-9
+            if stamp_ns == 0:
+                pass  # unstamped: judge by the receipt time
+            elif ahead_s > max(self._config.cmd_vel_timeout_s, self._period_s):
+                # A stamp from another clock (wall time while this node runs on sim time) would
+                # never go stale: judge such commands by their receipt time instead.
+                self._warnings.warn(
+                    "cmd_vel_stamp",
+                    f"cmd_vel stamped {ahead_s:.3f} s ahead of this node's clock (use_sim_time "
+                    "mismatch?): using the receipt time for the timeout",
+                )
+            else:
+                t_ns = stamp_ns
+        self._cmd = twist
+        self._cmd_time_ns = t_ns
+        if self._timed_out:
+            self._timed_out = False
+            self.get_logger().info("cmd_vel received again")
+
+    def _on_joint_states(self, msg: JointState) -> None:
+        try:
+            beta, _ = self._layout.read(msg, "position", joints="steer")
+        except MessageError as exc:
+            self._warnings.warn("joint_states", f"joint_states ignored: {exc}")
+            return
+        self._beta = beta
+        self._beta_time_ns = self.get_clock().now().nanoseconds
+        if self._beta_stale:
+            self._beta_stale = False
+            self.get_logger().info("joint_states resumed: following cmd_vel")
+        if self._tick is not None and stamp_to_ns(msg.header.stamp) == self._tick[0]:
+            # beta(t) arrived after the period stamped t was computed: compute it again with
+            # the right beta (lockstep determinism; see module docstring).
+            self._compute(*self._tick)
+
+    def _on_tick(self) -> None:
+        now_ns = self.get_clock().now().nanoseconds
+        self._compute(now_ns, self._twist.copy(), self._target(now_ns))
+
+    # ---------------------------------------------------------------------------- the period
+    def _target(self, now_ns: int) -> np.ndarray:
+        if self._cmd is None:
+            return np.zeros(3)
+        timeout = self._config.cmd_vel_timeout_s
+        if timeout > 0.0 and (now_ns - self._cmd_time_ns) * 1e-9 > timeout:
+            if not self._timed_out:
+                self._timed_out = True
+                self.get_logger().info(
+                    f"no valid cmd_vel for {timeout:g} s: ramping the twist to zero"
+                )
+            return np.zeros(3)
+        return self._cmd
+
+    def _compute(self, now_ns: int, previous: np.ndarray, target: np.ndarray) -> None:
+        self._tick = (now_ns, previous, target)
+        stamp = ns_to_stamp(max(now_ns, 0))
+        if self._beta is None:
+            if not self._said_waiting:
+                self._said_waiting = True
+                self.get_logger().info(
+                    "no joint_states yet: publishing zero setpoints until the steering angles "
+                    "are known (is the plant running?)"
+                )
+            self._publish(stamp, np.zeros(3), self._zeros, self._zeros, self._nan_wheels)
+            return
+        timeout = self._config.joint_states_timeout_s
+        if timeout > 0.0 and (now_ns - self._beta_time_ns) * 1e-9 > timeout:
+            if not self._beta_stale:
+                self._beta_stale = True
+                self.get_logger().warning(
+                    f"no joint_states for {timeout:g} s (plant stopped?): waiting for "
+                    "joint_states, zero setpoints until they resume"
+                )
+            self._twist = np.zeros(3)
+            self._publish(stamp, np.zeros(3), self._zeros, self._zeros, self._nan_wheels)
+            return
+        if self._said_waiting and self._last is None:
+            self.get_logger().info("joint_states received: following cmd_vel")
+        cmd = limit_command(
+            self._vehicle, previous, target, self._beta, self._period_s, **self._limits
+        )
+        self._last = cmd
+        self._twist = cmd.twist_body
+        self._publish(stamp, cmd.twist_body, cmd.beta_dot, cmd.phi_dot, self._beta)
+
+    def _publish(self, stamp, twist, beta_dot, phi_dot, beta) -> None:
+        msg = self._layout.message(
+            stamp, position=(beta, self._nan_wheels), velocity=(beta_dot, phi_dot)
+        )
+        self._setpoint_pub.publish(msg)
+        if self._config.cmd_vel_stamped:
+            self._limited_pub.publish(array_to_twist_stamped(twist, stamp, self._cmd_frame))
+        else:
+            self._limited_pub.publish(array_to_twist(twist))
+
+    def _publish_diagnostics(self) -> None:
+        now = self.get_clock().now()
+        rejected = self._warnings.counts.get("cmd_vel", 0) + self._warnings.counts.get(
+            "joint_states", 0
+        )
+        values = {
+            "rejected_cmd_vel": self._warnings.counts.get("cmd_vel", 0),
+            "rejected_joint_states": self._warnings.counts.get("joint_states", 0),
+            "joint_states_received": self._beta is not None,
+            "joint_states_stale": self._beta_stale,
+            "command_received": self._cmd is not None,
+            "command_age_s": (now.nanoseconds - self._cmd_time_ns) * 1e-9
+            if self._cmd is not None
+            else float("nan"),
+            "timed_out": self._timed_out,
+            "limit_scale": self._last.scale if self._last is not None else 1.0,
+            "limiting": self._last.limiting if self._last is not None else "none",
+            **self._limits,
+        }
+        if self._beta is None:
+            level, text = WARN, "waiting for joint_states: zero setpoints"
+        elif self._beta_stale:
+            level, text = WARN, "joint_states stale, waiting for them: zero setpoints"
+        elif rejected > self._reported_rejections:
+            level, text = WARN, f"{rejected - self._reported_rejections} message(s) rejected"
+        elif self._timed_out:
+            level, text = OK, "cmd_vel timed out: stopped"
+        else:
+            level, text = OK, "following cmd_vel"
+        self._reported_rejections = rejected
+        status = diagnostic_status(
+            STATUS_NAME, level, text, values, self.get_fully_qualified_name()
+        )
+        self._diag_pub.publish(diagnostic_array(now.to_msg(), [status]))
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the kinematics node (``args``: full argv, program name first)."""
+    return run_node(KinematicsNode, args)

@@ -1,0 +1,347 @@
+"""``maneuver``: publish a scripted ``cmd_vel`` scenario on the node clock, hold zero, finish.
+
+The scenario (segments of body- or world-frame twists with smooth blends) is read from the YAML
+file named by the ``scenario_file`` parameter (empty: the shipped Fig. 14 manoeuvre,
+``config/maneuver_fig14.yaml``); its semantics live in :mod:`omni_vehicle.scenario`. This node
+only samples it at ``rate_hz`` and publishes.
+
+Time: scenario time 0 is the first timer tick at which the node clock is running (with
+``use_sim_time`` the clock reads zero until the first ``/clock`` message, so the scenario starts
+when the clock starts), plus ``start_delay_s``. After the last segment the node keeps publishing
+zero for ``hold_s`` seconds, then completes :attr:`ManeuverNode.done` (an rclpy ``Future`` a demo
+can spin on). ``main()`` returns 0 then when ``exit_when_done`` is true; otherwise the node keeps
+publishing zero until it is stopped.
+
+Heading for world-frame segments (``heading_source``):
+- ``odom``: the yaw of the latest ``odom`` message (closed loop: the commanded world velocity is
+  kept even if the vehicle's heading drifts from the plan); until the first message and when it
+  is older than ``odom_timeout_s``, it falls back to the open-loop heading with a throttled
+  warning.
+- ``open_loop``: the initial heading (the first ``odom`` yaw received before the start, else 0)
+  plus the integral of the scenario's own yaw rate (closed form, exact).
+- ``auto`` (default): ``odom`` when the scenario has world-frame translations and an ``odom``
+  message has arrived, else ``open_loop``; the same code path as ``odom``.
+Scenarios without world-frame translations never subscribe to ``odom``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import rclpy
+from geometry_msgs.msg import Twist, TwistStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rclpy.duration import Duration
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.task import Future
+from rclpy.time import Time
+
+from omni_vehicle.ros.conversions import (
+    array_to_twist,
+    array_to_twist_stamped,
+    odometry_to_arrays,
+)
+from omni_vehicle.scenario import Scenario, default_scenario_path, load_scenario
+
+HEADING_SOURCES = ("auto", "odom", "open_loop")
+
+
+def _float_range(low: float, high: float) -> list[FloatingPointRange]:
+    return [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
+
+
+#: name -> (default, descriptor). Declared in one place (:meth:`ManeuverNode._declare`).
+PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
+    "scenario_file": (
+        "",
+        ParameterDescriptor(
+            type=ParameterType.PARAMETER_STRING,
+            description="Scenario YAML file (layout: omni_vehicle/scenario.py). Empty: the "
+            "shipped Fig. 14 manoeuvre config/maneuver_fig14.yaml. A wrong path or an invalid "
+            "segment stops the node at start-up with the offending field named.",
+            read_only=True,
+        ),
+    ),
+    "rate_hz": (
+        100.0,
+        ParameterDescriptor(
+            type=ParameterType.PARAMETER_DOUBLE,
+            description="cmd_vel publication rate, Hz (node clock). Too low makes the blends "
+            "steppy and delays the start; the kinematics node holds the last command between.",
+            floating_point_range=_float_range(1.0, 1000.0),
+            read_only=True,
+        ),
+    ),
+    "cmd_vel_stamped": (
+        False,
+        ParameterDescriptor(
+            type=ParameterType.PARAMETER_BOOL,
+            description="Publish geometry_msgs/TwistStamped instead of Twist. Must match the "
+            "kinematics node's cmd_vel_stamped, or the command is never received.",
+            read_only=True,
+        ),
+    ),
+    "frame_id": (
+        "base_link",
+        ParameterDescriptor(
+            type=ParameterType.PARAMETER_STRING,
+            description="header.frame_id of TwistStamped commands (body frame, REP 105).",
+            read_only=True,
+        ),
+    ),
+    "heading_source": (
+        "auto",
+        ParameterDescriptor(
+            type=ParameterType.PARAMETER_STRING,
+            description="Heading used to rotate world-frame segments into body axes: odom | "
+            "open_loop | auto (odom once received, else open loop). With open_loop a heading "
+            "error of the vehicle turns the world-frame path by that error.",
+            read_only=True,
+        ),
+    ),
+    "odom_timeout_s": (
+        0.5,
+        ParameterDescriptor(
+            type=ParameterType.PARAMETER_DOUBLE,
+            description="Age after which an odom heading is stale and the open-loop heading is "
+            "used instead, s (node clock). Too small flips between the two on a busy system.",
+            floating_point_range=_float_range(0.0, 60.0),
+            read_only=True,
+        ),
+    ),
+    "start_delay_s": (
+        0.0,
+        ParameterDescriptor(
+            type=ParameterType.PARAMETER_DOUBLE,
+            description="Zero twist published for this long after the clock starts, before "
+            "the scenario, s: time for subscribers to connect.",
+            floating_point_range=_float_range(0.0, 3600.0),
+            read_only=True,
+        ),
+    ),
+    "hold_s": (
+        0.5,
+        ParameterDescriptor(
+            type=ParameterType.PARAMETER_DOUBLE,
+            description="Zero twist published after the last segment before the node reports "
+            "done, s: lets the vehicle settle into the recording.",
+            floating_point_range=_float_range(0.0, 3600.0),
+            read_only=True,
+        ),
+    ),
+    "exit_when_done": (
+        True,
+        ParameterDescriptor(
+            type=ParameterType.PARAMETER_BOOL,
+            description="main() returns 0 once done; false keeps publishing zero until stopped.",
+            read_only=True,
+        ),
+    ),
+}
+
+
+class ManeuverNode(Node):
+    """Publishes ``cmd_vel`` from a :class:`~omni_vehicle.scenario.Scenario` on the node clock.
+
+    Parameters
+    ----------
+    scenario : Scenario, optional
+        Use this scenario instead of reading ``scenario_file`` (for the demo and tests).
+    node_name : str
+        ROS node name.
+    **kwargs
+        Passed to :class:`rclpy.node.Node` (``context``, ``parameter_overrides``, ...).
+
+    Raises
+    ------
+    ValueError
+        At construction, for an invalid parameter or scenario (the message says what to fix).
+    """
+
+    def __init__(self, scenario: Scenario | None = None, node_name: str = "maneuver", **kwargs):
+        super().__init__(node_name, **kwargs)
+        p = self._declare()
+        if p["heading_source"] not in HEADING_SOURCES:
+            raise ValueError(
+                f"heading_source must be one of {HEADING_SOURCES}, got {p['heading_source']!r}"
+            )
+        if scenario is None:
+            path = p["scenario_file"] or str(default_scenario_path())
+            scenario = load_scenario(path)
+            self.get_logger().info(f"scenario {scenario.name!r} from {path}")
+        self.scenario: Scenario = scenario
+        self._stamped = bool(p["cmd_vel_stamped"])
+        self._frame_id = str(p["frame_id"])
+        self._heading_source = str(p["heading_source"])
+        self._odom_timeout_ns = int(p["odom_timeout_s"] * 1e9)
+        self._start_delay_s = float(p["start_delay_s"])
+        self._hold_s = float(p["hold_s"])
+        self.exit_when_done = bool(p["exit_when_done"])
+
+        self._t0: Time | None = None  # clock time of scenario t = -start_delay_s
+        self._theta0 = 0.0
+        self._odom_yaw: float | None = None
+        self._odom_stamp: Time | None = None
+        self._last_time_s = -math.inf
+        self._using_odom = False
+        self.done: Future = Future()
+
+        msg_type = TwistStamped if self._stamped else Twist
+        self._pub = self.create_publisher(msg_type, "cmd_vel", QoSProfile(depth=10))
+        self._odom_sub = None
+        if scenario.has_world_segments and self._heading_source != "open_loop":
+            self._odom_sub = self.create_subscription(
+                Odometry, "odom", self._on_odom, QoSProfile(depth=10)
+            )
+        self._timer = self.create_timer(1.0 / float(p["rate_hz"]), self._on_timer)
+        self.get_logger().info(
+            f"{len(scenario.segments)} segments, {scenario.duration_s:.1f} s, peak "
+            f"{scenario.peak_speed_mps:.3f} m/s and {scenario.peak_yaw_rate_rad_s:.3f} rad/s, "
+            f"heading {self._heading_source}, {float(p['rate_hz']):g} Hz"
+        )
+
+    # ------------------------------------------------------------------ parameters
+    def _declare(self) -> dict:
+        values = {}
+        for name, (default, descriptor) in PARAMETERS.items():
+            try:
+                values[name] = self.declare_parameter(name, default, descriptor).value
+            except ParameterException as exc:  # out of range / wrong type: say what to fix
+                raise ValueError(f"parameter {name}: {exc}") from None
+        return values
+
+    # ------------------------------------------------------------------ state for the demo
+    @property
+    def started(self) -> bool:
+        """True once the clock has started and scenario time runs."""
+        return self._t0 is not None
+
+    @property
+    def start_time(self) -> Time | None:
+        """Node-clock time of scenario t = 0 (None before the clock starts)."""
+        if self._t0 is None:
+            return None
+        return self._t0 + Duration(nanoseconds=int(self._start_delay_s * 1e9))
+
+    @property
+    def scenario_time_s(self) -> float:
+        """Scenario time of the last published command, s (-inf before the start)."""
+        return self._last_time_s
+
+    @property
+    def progress(self) -> float:
+        """Fraction of scenario plus hold completed, in [0, 1] (for progress bars)."""
+        total = self.scenario.duration_s + self._hold_s
+        if not math.isfinite(self._last_time_s) or total <= 0.0:
+            return 0.0
+        return min(max(self._last_time_s / total, 0.0), 1.0)
+
+    @property
+    def is_done(self) -> bool:
+        """True once the scenario and the hold are over."""
+        return self.done.done()
+
+    # ------------------------------------------------------------------ callbacks
+    def _on_odom(self, msg: Odometry) -> None:
+        yaw = float(odometry_to_arrays(msg)[0][2])
+        if not math.isfinite(yaw):
+            self.get_logger().warning(
+                "odom orientation is not finite; ignored", throttle_duration_sec=5.0
+            )
+            return
+        self._odom_yaw = yaw
+        self._odom_stamp = self.get_clock().now()
+
+    def _heading(self, t_s: float, now: Time) -> float:
+        """Heading used for world-frame segments at scenario time ``t_s``."""
+        open_loop = self.scenario.heading(t_s, self._theta0)
+        if self._odom_sub is None:
+            return open_loop
+        fresh = (
+            self._odom_yaw is not None
+            and self._odom_stamp is not None
+            and (now - self._odom_stamp).nanoseconds <= self._odom_timeout_ns
+        )
+        if fresh:
+            if not self._using_odom:
+                self.get_logger().info("heading from odom")
+            self._using_odom = True
+            return self._odom_yaw
+        if self._using_odom or self._heading_source == "odom":
+            self.get_logger().warning(
+                "no fresh odom: open-loop heading for world-frame segments",
+                throttle_duration_sec=5.0,
+            )
+        self._using_odom = False
+        return open_loop
+
+    def _on_timer(self) -> None:
+        try:
+            self._tick()
+        except Exception as exc:  # a callback never raises: report, publish zero
+            self.get_logger().error(f"maneuver tick failed: {exc!r}", throttle_duration_sec=5.0)
+            self._publish((0.0, 0.0, 0.0), self.get_clock().now())
+
+    def _tick(self) -> None:
+        now = self.get_clock().now()
+        if now.nanoseconds == 0:  # sim time before the first /clock: not started yet
+            return
+        if self._t0 is None:
+            self._t0 = now
+            if self._odom_yaw is not None:
+                self._theta0 = self._odom_yaw
+            self.get_logger().info("clock running: scenario starts")
+        t_s = (now - self._t0).nanoseconds * 1e-9 - self._start_delay_s
+        self._last_time_s = t_s
+        if 0.0 <= t_s < self.scenario.duration_s:
+            twist = self.scenario.twist_body(t_s, self._heading(t_s, now))
+        else:
+            twist = (0.0, 0.0, 0.0)
+        if not all(math.isfinite(v) for v in twist):
+            self.get_logger().error("non-finite scenario twist; publishing zero")
+            twist = (0.0, 0.0, 0.0)
+        self._publish(twist, now)
+        if t_s >= self.scenario.duration_s + self._hold_s and not self.done.done():
+            self.get_logger().info(f"scenario {self.scenario.name!r} done")
+            self.done.set_result(True)
+
+    def _publish(self, twist: tuple[float, float, float], now: Time) -> None:
+        if self._stamped:
+            self._pub.publish(array_to_twist_stamped(twist, now.to_msg(), self._frame_id))
+        else:
+            self._pub.publish(array_to_twist(twist))
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the node; returns 0 when done (``exit_when_done``) or stopped, 2 on bad set-up."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = ManeuverNode()
+        except ValueError as exc:  # bad parameter or scenario: one line, status 2 (ros.runner)
+            print(f"[ERROR] maneuver: {exc}", file=sys.stderr, flush=True)
+            return 2
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        if node.exit_when_done:
+            while rclpy.ok() and not node.is_done:
+                executor.spin_once(timeout_sec=0.1)
+        else:
+            executor.spin()
+        return 0
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

@@ -1,0 +1,529 @@
+"""Recorder node: topics -> rosbag2 bag directory with MCAP storage (``ros2 bag record -s mcap``).
+
+Raw subscriptions hand the serialized CDR bytes to :class:`omni_vehicle.bag.BagWriter` unchanged;
+the log time of each message is its receive time on the node clock (sim time with
+``use_sim_time``). Each topic is subscribed with a QoS every publisher matches (reliable and
+transient local only where all publishers offer them, as rosbag2 does). With ``topics`` empty,
+every topic in the graph is recorded and the graph is polled every ``discovery_period_s`` for
+new ones. SIGINT, SIGTERM or shutdown close the bag (summary, indexes, ``metadata.yaml``); after
+SIGKILL, ``omni-vehicle bag recover <bag>`` restores everything flushed (at most
+``flush_period_s`` is lost). A write error (disk full) stops recording with one clear message.
+
+Usage::
+
+    omni-vehicle recorder --ros-args -p topics:="[joint_states, odom]" -p output:=run1
+"""
+
+from __future__ import annotations
+
+import importlib
+import re
+import signal
+import sys
+import time
+from dataclasses import dataclass
+from datetime import datetime
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+)
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
+from rclpy.exceptions import NameValidationException, ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+)
+from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
+
+from omni_vehicle.bag import BagError, BagWriter, qos_profile, type_description_hash
+from omni_vehicle.bag.qos import adapt_request_to_offers
+from omni_vehicle.bag.writer import COMPRESSIONS, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD_S
+
+# Most queued messages taken in one subscription callback (see RecorderNode._drain).
+_DRAIN_LIMIT = 500
+
+
+@dataclass(frozen=True)
+class RecorderConfig:
+    """The recorder's parameters, validated (see :func:`declare_recorder_parameters`)."""
+
+    topics: tuple[str, ...]
+    exclude: tuple[str, ...]
+    output: str
+    compression: str
+    chunk_size: int
+    flush_period_s: float
+    max_bagfile_size: int
+    max_bagfile_duration_s: float
+    discovery_period_s: float
+    qos_depth: int
+    fsync: bool
+
+    def __post_init__(self) -> None:
+        if self.compression not in COMPRESSIONS:
+            raise ValueError(
+                f"compression must be one of {sorted(COMPRESSIONS)}, got {self.compression!r}"
+            )
+        for pattern in self.exclude:
+            try:
+                re.compile(pattern)
+            except re.error as err:
+                raise ValueError(f"exclude entry {pattern!r} is not a regular expression: "
+                                 f"{err}") from None
+
+
+def _descriptor(text: str, ptype: int, **kwargs: Any) -> ParameterDescriptor:
+    return ParameterDescriptor(description=text, type=ptype, read_only=True, **kwargs)
+
+
+def declare_recorder_parameters(node: Node) -> RecorderConfig:
+    """Declare every recorder parameter (with descriptor) and return them validated.
+
+    Raises
+    ------
+    ValueError
+        If a value is invalid; the message names the parameter and the rule.
+    """
+    string_array = ParameterType.PARAMETER_STRING_ARRAY
+    specs = {
+        "topics": (
+            Parameter.Type.STRING_ARRAY,
+            _descriptor(
+                "Topics to record (relative names resolve in the node namespace). Empty: every "
+                "topic in the graph, re-discovered every discovery_period_s. A misspelt name "
+                "records nothing for it (a warning lists topics still missing after 5 s).",
+                string_array,
+            ),
+        ),
+        "exclude": (
+            ["/rosout"],
+            _descriptor(
+                "Topics never recorded when 'topics' is empty: names or regular expressions "
+                "matching the whole absolute name. Too broad a pattern silently drops topics.",
+                string_array,
+            ),
+        ),
+        "output": (
+            "",
+            _descriptor(
+                "Bag directory to create (must not exist or be empty). Empty: a new "
+                "rosbag2_YYYY_MM_DD-HH_MM_SS folder in the working directory. An unwritable "
+                "path stops the recorder at start-up.",
+                ParameterType.PARAMETER_STRING,
+            ),
+        ),
+        "compression": (
+            "zstd",
+            _descriptor(
+                "MCAP chunk compression: zstd, lz4 or none. none makes bags ~3-10x larger; "
+                "zstd costs the most CPU.",
+                ParameterType.PARAMETER_STRING,
+            ),
+        ),
+        "chunk_size": (
+            DEFAULT_CHUNK_SIZE,
+            _descriptor(
+                "Bytes of uncompressed messages per MCAP chunk. Small chunks compress worse; "
+                "a chunk is also closed at every flush.",
+                ParameterType.PARAMETER_INTEGER,
+                integer_range=[IntegerRange(from_value=1024, to_value=2**31 - 1, step=1)],
+            ),
+        ),
+        "flush_period_s": (
+            DEFAULT_FLUSH_PERIOD_S,
+            _descriptor(
+                "s between flushes to the file: the most a crash (SIGKILL) can lose. Very "
+                "short periods make many small, poorly compressed chunks.",
+                ParameterType.PARAMETER_DOUBLE,
+                floating_point_range=[FloatingPointRange(from_value=0.01, to_value=60.0)],
+            ),
+        ),
+        "max_bagfile_size": (
+            0,
+            _descriptor(
+                "Bytes after which a new <name>_<n>.mcap file is started; 0 never splits. "
+                "Too small a value makes one file per flush.",
+                ParameterType.PARAMETER_INTEGER,
+                integer_range=[IntegerRange(from_value=0, to_value=2**62, step=1)],
+            ),
+        ),
+        "max_bagfile_duration_s": (
+            0.0,
+            _descriptor(
+                "s of log time after which a new file is started; 0 never splits.",
+                ParameterType.PARAMETER_DOUBLE,
+                floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e9)],
+            ),
+        ),
+        "discovery_period_s": (
+            0.5,
+            _descriptor(
+                "s between polls of the graph for new topics and publishers. Messages published "
+                "before a topic is discovered are not recorded (except latched ones).",
+                ParameterType.PARAMETER_DOUBLE,
+                floating_point_range=[FloatingPointRange(from_value=0.01, to_value=60.0)],
+            ),
+        ),
+        "qos_depth": (
+            10000,
+            _descriptor(
+                "Subscription queue depth per topic (messages): how far the recorder may fall "
+                "behind before messages are dropped (10000 = 10 s of a 1 kHz topic). Too small "
+                "loses messages whenever the machine is busy.",
+                ParameterType.PARAMETER_INTEGER,
+                integer_range=[IntegerRange(from_value=1, to_value=100000, step=1)],
+            ),
+        ),
+        "fsync": (
+            False,
+            _descriptor(
+                "Also fsync the file at every flush, so a power loss (not only a crash of the "
+                "recorder) loses at most flush_period_s. Costs disk I/O latency per flush.",
+                ParameterType.PARAMETER_BOOL,
+            ),
+        ),
+    }
+    values: dict[str, Any] = {}
+    for name, (default, descriptor) in specs.items():
+        values[name] = node.declare_parameter(name, default, descriptor).value
+    output = values["output"] or datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
+    return RecorderConfig(
+        topics=tuple(values["topics"] or ()),
+        exclude=tuple(values["exclude"] or ()),
+        output=output,
+        compression=values["compression"],
+        chunk_size=int(values["chunk_size"]),
+        flush_period_s=float(values["flush_period_s"]),
+        max_bagfile_size=int(values["max_bagfile_size"]),
+        max_bagfile_duration_s=float(values["max_bagfile_duration_s"]),
+        discovery_period_s=float(values["discovery_period_s"]),
+        qos_depth=int(values["qos_depth"]),
+        fsync=bool(values["fsync"]),
+    )
+
+
+def _duration_dict(duration: Duration) -> dict[str, int]:
+    sec, nsec = divmod(int(duration.nanoseconds), 1_000_000_000)
+    return {"sec": sec, "nsec": nsec}
+
+
+def qos_to_dict(qos: QoSProfile) -> dict[str, Any]:
+    """An rclpy ``QoSProfile`` as the profile dict rosbag2 stores (:mod:`omni_vehicle.bag.qos`)."""
+    return qos_profile(
+        reliability=qos.reliability.name.lower(),
+        durability=qos.durability.name.lower(),
+        history=qos.history.name.lower(),
+        depth=qos.depth,
+        deadline=_duration_dict(qos.deadline),
+        lifespan=_duration_dict(qos.lifespan),
+        liveliness=qos.liveliness.name.lower(),
+        liveliness_lease_duration=_duration_dict(qos.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=qos.avoid_ros_namespace_conventions,
+    )
+
+
+def qos_from_policies(policies: dict[str, str], depth: int) -> QoSProfile:
+    """A keep-last ``QoSProfile`` of ``depth`` with the given reliability and durability."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy[policies["reliability"].upper()],
+        durability=DurabilityPolicy[policies["durability"].upper()],
+    )
+
+
+def import_message_type(msgtype: str):
+    """The Python class of ``pkg/msg/Type``, or None if that package is not installed."""
+    parts = msgtype.split("/")
+    if len(parts) == 2:
+        parts = [parts[0], "msg", parts[1]]
+    if len(parts) != 3:
+        return None
+    try:
+        return getattr(importlib.import_module(f"{parts[0]}.{parts[1]}"), parts[2])
+    except (ImportError, AttributeError):
+        return None
+
+
+def _hash_string(type_hash: Any) -> str:
+    value = getattr(type_hash, "value", b"")
+    if getattr(type_hash, "version", 0) != 1 or not value:
+        return ""
+    return "RIHS01_" + bytes(value).hex()
+
+
+class RecorderNode(Node):
+    """Records topics into a rosbag2/MCAP bag; see the module docstring.
+
+    Attributes
+    ----------
+    config : RecorderConfig
+        The validated parameters.
+    writer : omni_vehicle.bag.BagWriter
+        The open bag.
+    stopped : rclpy.task.Future
+        Completes (with the reason) when recording stops on a write error.
+    error : str or None
+        Why recording stopped, if it did.
+
+    Raises
+    ------
+    ValueError
+        For an invalid parameter.
+    omni_vehicle.bag.BagError
+        If the output cannot be created.
+    """
+
+    def __init__(self, node_name: str = "recorder", **kwargs: Any):
+        super().__init__(node_name, **kwargs)
+        try:
+            self._setup()
+        except BaseException:
+            Node.destroy_node(self)  # nothing to close yet: no bag was opened
+            raise
+
+    def _setup(self) -> None:
+        self.config = declare_recorder_parameters(self)
+        self._explicit = {self.resolve_topic_name(t) for t in self.config.topics}
+        self._exclude = [re.compile(p) for p in self.config.exclude]
+        self.writer = BagWriter(
+            self.config.output,
+            compression=self.config.compression,
+            chunk_size=self.config.chunk_size,
+            flush_period_s=self.config.flush_period_s,
+            max_bagfile_size=self.config.max_bagfile_size,
+            max_bagfile_duration_s=self.config.max_bagfile_duration_s,
+            fsync=self.config.fsync,
+        )
+        self._recorded: dict[str, Any] = {}
+        self._skipped: set[str] = set()
+        self._closed = False
+        self.error: str | None = None
+        self.stopped = Future()
+        self._start_s = time.monotonic()
+        self._warned_missing = False
+        self._drain_enabled = True
+        # Flushing and discovery run on wall time: with use_sim_time the node clock may stand
+        # still (no /clock yet, paused simulation) while topics appear and data must reach disk.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._flush_timer = self.create_timer(self.config.flush_period_s, self._on_flush_timer,
+                                              clock=steady)
+        self._discovery_timer = self.create_timer(self.config.discovery_period_s, self.discover,
+                                                  clock=steady)
+        self.get_logger().info(f"recording to {self.writer.path} ({self.config.compression})")
+        self.discover()
+
+    # ------------------------------------------------------------------ graph
+    def _wanted(self, name: str) -> bool:
+        if self._explicit:
+            return name in self._explicit
+        return not any(p.fullmatch(name) or p.pattern == name for p in self._exclude)
+
+    def _own_topic(self, infos: list) -> bool:
+        return bool(infos) and all(
+            i.node_name == self.get_name() and i.node_namespace == self.get_namespace()
+            for i in infos
+        )
+
+    def discover(self) -> None:
+        """Subscribe to every wanted topic that has publishers and is not recorded yet."""
+        if self._closed:
+            return
+        try:
+            for name, types in self.get_topic_names_and_types():
+                if name in self._recorded or name in self._skipped or not self._wanted(name):
+                    continue
+                infos = self.get_publishers_info_by_topic(name)
+                if not infos or (not self._explicit and self._own_topic(infos)):
+                    continue
+                self._start_recording(name, types, infos)
+            self._warn_missing()
+        except BagError as err:
+            self._fail(str(err))
+        except Exception as err:  # noqa: BLE001 - a timer callback never raises
+            self.get_logger().error(f"topic discovery failed: {err}", throttle_duration_sec=5.0)
+
+    def _warn_missing(self) -> None:
+        if self._warned_missing or not self._explicit:
+            return
+        missing = sorted(self._explicit - set(self._recorded) - self._skipped)
+        if missing and time.monotonic() - self._start_s > 5.0:
+            self._warned_missing = True
+            self.get_logger().warning(f"no publisher yet on {', '.join(missing)}; still waiting")
+
+    def _start_recording(self, name: str, types: list[str], infos: list) -> None:
+        msgtype = types[0]
+        if len(types) > 1:
+            self.get_logger().warning(f"{name} has several types {types}; recording {msgtype}")
+        msg_class = import_message_type(msgtype)
+        if msg_class is None:
+            self._skipped.add(name)
+            self.get_logger().warning(f"not recording {name}: type {msgtype} is not installed")
+            return
+        profiles = [qos_to_dict(i.qos_profile) for i in infos]
+        type_hash = type_description_hash(msgtype) or _hash_string(infos[0].topic_type_hash)
+        try:
+            self.writer.add_topic(name, msgtype, profiles, type_hash)
+        except BagError as err:
+            if self.writer.closed:
+                raise
+            self._skipped.add(name)
+            self.get_logger().warning(f"not recording {name}: {err}")
+            return
+        qos = qos_from_policies(adapt_request_to_offers(profiles), self.config.qos_depth)
+
+        def callback(data: bytes, info: Any, topic: str = name) -> None:
+            self._on_message(topic, data, info)
+            self._drain(topic)
+
+        self._recorded[name] = self.create_subscription(msg_class, name, callback, qos, raw=True)
+        self.get_logger().info(f"recording {name} ({msgtype})")
+
+    @property
+    def recorded_topics(self) -> list[str]:
+        """Topics subscribed so far."""
+        return sorted(self._recorded)
+
+    # ------------------------------------------------------------------ data
+    def _on_message(self, topic: str, data: bytes, info: Any) -> None:
+        if self._closed:
+            return
+        try:
+            log_time_ns = self.get_clock().now().nanoseconds
+            publish_time_ns = info.get("source_timestamp") if isinstance(info, dict) else None
+            self.writer.write(topic, data, log_time_ns, publish_time_ns)
+        except BagError as err:
+            self._fail(str(err))
+        except Exception as err:  # noqa: BLE001 - a subscription callback never raises
+            self.get_logger().error(f"dropping a message on {topic}: {err}",
+                                    throttle_duration_sec=5.0)
+
+    def _drain(self, topic: str) -> None:
+        """Take the messages already queued on ``topic`` without going back to the executor.
+
+        The executor takes one message per wait and rebuilds its wait set in Python each time;
+        when the recorder has fallen behind (a loaded machine), draining the queue here costs a
+        fraction of that, so the backlog shrinks instead of overflowing the queue.
+        """
+        sub = self._recorded.get(topic)
+        if sub is None or self._closed or not self._drain_enabled:
+            return
+        try:
+            handle = sub.handle
+            for _ in range(_DRAIN_LIMIT):
+                with handle:
+                    taken = handle.take_message(sub.msg_type, True)
+                if taken is None:
+                    return
+                self._on_message(topic, taken[0], taken[1])
+                if self._closed:
+                    return
+        except Exception as err:  # noqa: BLE001 - rclpy internals changed: use the executor
+            self._drain_enabled = False
+            self.get_logger().warning(f"queue draining disabled ({err}); the executor delivers "
+                                      "every message instead")
+
+    def _on_flush_timer(self) -> None:
+        try:
+            self.writer.flush_if_due()
+        except BagError as err:
+            self._fail(str(err))
+
+    def _stop_ros(self) -> None:
+        for timer in (self._flush_timer, self._discovery_timer):
+            timer.cancel()
+        for sub in self._recorded.values():
+            self.destroy_subscription(sub)
+        self._recorded = {name: None for name in self._recorded}
+
+    def _fail(self, reason: str) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        self.error = reason
+        self.get_logger().error(f"recording stopped: {reason}")
+        self._stop_ros()
+        try:
+            self.writer.close()
+        except BagError as err:
+            self.get_logger().error(str(err))
+        if not self.stopped.done():
+            self.stopped.set_result(reason)
+
+    def close(self) -> None:
+        """Stop recording and close the bag (summary, indexes, metadata.yaml). Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._stop_ros()
+        except Exception:  # noqa: BLE001 - the context may already be shut down
+            pass
+        try:
+            self.writer.close()
+            self.get_logger().info(
+                f"closed {self.writer.path}: {self.writer.message_count} messages on "
+                f"{len(self.writer.topics)} topics"
+            )
+        except BagError as err:
+            self.error = str(err)
+            print(f"recorder: error: {err}", file=sys.stderr)
+
+    def destroy_node(self) -> None:
+        """Close the bag, then destroy the node."""
+        self.close()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the recorder until SIGINT/SIGTERM/shutdown or a write error; return the exit status.
+
+    0 after a clean stop, 1 if recording stopped on a write error, 2 if it could not start
+    (bad parameter or unwritable output); errors are one line on stderr.
+    """
+    # SIGINT/SIGTERM only raise a flag: the callback being run finishes its write, then the
+    # loop below ends and the bag is closed. (rclpy's handlers would raise KeyboardInterrupt
+    # wherever the interpreter is, possibly in the middle of a write.)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop_requested: list[int] = []
+    previous = {sig: signal.signal(sig, lambda signum, _frame: stop_requested.append(signum))
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    node = None
+    status = 0
+    try:
+        node = RecorderNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop_requested and not node.stopped.done():
+            executor.spin_once(timeout_sec=0.1)
+        status = 1 if node.error else 0
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (BagError, ValueError, ParameterException, NameValidationException) as err:
+        print(f"recorder: error: {err}", file=sys.stderr)
+        status = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+            if node.error:
+                status = max(status, 1)
+        rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())

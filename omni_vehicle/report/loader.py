@@ -1,0 +1,388 @@
+"""Bag -> named numpy time series: the one reader of recorded runs for the report, demo and tests.
+
+:func:`load_run` reads any bag of the suite (directory or one ``.mcap``, finished or crashed)
+with :class:`omni_vehicle.bag.BagReader` and decodes the topics the report knows into arrays.
+Topics that are absent are listed in :attr:`RunData.missing` and their field is ``None``;
+messages that cannot be decoded or fail validation are skipped and counted in
+:attr:`RunData.skipped`.
+
+Time base: every series uses the bag's log time (the recorder's receive time on its node clock,
+so sim time in a sim-time run), in seconds from :attr:`RunData.t0_ns`, the earliest log time
+among the loaded topics. Header stamps are not used: ``Twist`` and ``Float64MultiArray`` have
+none, and one clock for all topics keeps the series comparable.
+
+Topics are matched by their last name component, so namespaced recordings
+(``/robot1/joint_states``) load too; when several match, the shortest name wins.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from omni_vehicle.bag import BagReader
+from omni_vehicle.interfaces import TRACTION_FIELDS
+
+#: Logical topic names the loader knows (relative names of docs/DESIGN.md; ``diagnostics`` is
+#: the absolute ``/diagnostics``).
+TOPICS = (
+    "cmd_vel",
+    "cmd_vel_limited",
+    "pod_setpoints",
+    "joint_states",
+    "odom",
+    "traction",
+    "diagnostics",
+)
+
+#: The topics the report uses (``pod_setpoints`` is loadable but not needed by any figure).
+REPORT_TOPICS = tuple(t for t in TOPICS if t != "pod_setpoints")
+
+_EXPECTED_TYPES = {
+    "cmd_vel": ("geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped"),
+    "cmd_vel_limited": ("geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped"),
+    "pod_setpoints": ("sensor_msgs/msg/JointState",),
+    "joint_states": ("sensor_msgs/msg/JointState",),
+    "odom": ("nav_msgs/msg/Odometry",),
+    "traction": ("std_msgs/msg/Float64MultiArray",),
+    "diagnostics": ("diagnostic_msgs/msg/DiagnosticArray",),
+}
+
+
+@dataclass(frozen=True)
+class TwistSeries:
+    """Commanded twists.
+
+    Attributes
+    ----------
+    t_s : ndarray, shape (K,)
+        Log time from ``t0_ns``, s.
+    twist_body : ndarray, shape (K, 3)
+        (v_x, v_y, omega) in body axes: m/s, m/s, rad/s.
+    """
+
+    t_s: np.ndarray
+    twist_body: np.ndarray
+
+
+@dataclass(frozen=True)
+class JointSeries:
+    """JointState samples, columns in :attr:`names` order (looked up by name, never position).
+
+    Attributes
+    ----------
+    t_s : ndarray, shape (K,)
+        Log time, s.
+    names : tuple of str, length J
+        Joint names (``pod<i>_steer``, ``pod<i>_wheel``), in first-seen order.
+    position, velocity, effort : ndarray, shape (K, J)
+        rad, rad/s, N m (motor torque for ``joint_states``); NaN where a message lacked it.
+    """
+
+    t_s: np.ndarray
+    names: tuple[str, ...]
+    position: np.ndarray
+    velocity: np.ndarray
+    effort: np.ndarray
+
+    def column(self, name: str) -> int:
+        """Column index of joint ``name`` (KeyError naming it when absent)."""
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise KeyError(f"joint {name!r} not recorded; have {list(self.names)}") from None
+
+
+@dataclass(frozen=True)
+class OdomSeries:
+    """Measured pose and twist.
+
+    Attributes
+    ----------
+    t_s : ndarray, shape (K,)
+        Log time, s.
+    pose_world : ndarray, shape (K, 3)
+        (X, Y, theta) in the odom frame: m, m, rad; theta unwrapped (continuous).
+    twist_body : ndarray, shape (K, 3)
+        (v_x, v_y, omega) in body axes.
+    """
+
+    t_s: np.ndarray
+    pose_world: np.ndarray
+    twist_body: np.ndarray
+
+
+@dataclass(frozen=True)
+class TractionSeries:
+    """Per-pod traction numbers of the plant.
+
+    Attributes
+    ----------
+    t_s : ndarray, shape (K,)
+        Log time, s.
+    values : ndarray, shape (K, N, F)
+        F = len(TRACTION_FIELDS) columns in :data:`omni_vehicle.interfaces.TRACTION_FIELDS` order.
+    """
+
+    t_s: np.ndarray
+    values: np.ndarray
+
+    @property
+    def n_pods(self) -> int:
+        """Number of pods N."""
+        return int(self.values.shape[1])
+
+    def field(self, name: str) -> np.ndarray:
+        """One field for every sample and pod, shape (K, N) (units in the field name)."""
+        return self.values[:, :, TRACTION_FIELDS.index(name)]
+
+
+@dataclass(frozen=True)
+class DiagnosticRecord:
+    """One DiagnosticStatus as recorded: log time (s), name, level (0 OK .. 3 STALE), message."""
+
+    t_s: float
+    name: str
+    level: int
+    message: str
+    values: dict[str, str]
+
+
+@dataclass
+class RunData:
+    """Everything the report needs from one bag; absent topics are ``None``.
+
+    Attributes
+    ----------
+    bag_path : Path
+    t0_ns : int
+        Log time of t = 0 (earliest loaded message), ns.
+    topics : dict of str to str
+        Logical name -> recorded topic name, for every topic found.
+    missing : list of str
+        Logical names from :data:`TOPICS` that have no usable messages.
+    skipped : dict of str to int
+        Logical name -> messages that could not be decoded or were invalid.
+    cmd_vel, cmd_vel_limited : TwistSeries or None
+    pod_setpoints, joint_states : JointSeries or None
+    odom : OdomSeries or None
+    traction : TractionSeries or None
+    diagnostics : list of DiagnosticRecord or None
+    """
+
+    bag_path: Path
+    t0_ns: int = 0
+    topics: dict[str, str] = field(default_factory=dict)
+    missing: list[str] = field(default_factory=list)
+    skipped: dict[str, int] = field(default_factory=dict)
+    cmd_vel: TwistSeries | None = None
+    cmd_vel_limited: TwistSeries | None = None
+    pod_setpoints: JointSeries | None = None
+    joint_states: JointSeries | None = None
+    odom: OdomSeries | None = None
+    traction: TractionSeries | None = None
+    diagnostics: list[DiagnosticRecord] | None = None
+
+    @property
+    def duration_s(self) -> float:
+        """Span of the loaded series, s (0 for an empty bag)."""
+        ends = [s.t_s[-1] for s in self._series() if s.t_s.size]
+        if self.diagnostics:
+            ends.append(self.diagnostics[-1].t_s)
+        return float(max(ends)) if ends else 0.0
+
+    def _series(self):
+        for name in (
+            "cmd_vel",
+            "cmd_vel_limited",
+            "pod_setpoints",
+            "joint_states",
+            "odom",
+            "traction",
+        ):
+            s = getattr(self, name)
+            if s is not None:
+                yield s
+
+    @property
+    def n_pods(self) -> int | None:
+        """Pod count, from traction rows or the joint names (None if neither was recorded)."""
+        if self.traction is not None:
+            return self.traction.n_pods
+        for js in (self.joint_states, self.pod_setpoints):
+            if js is not None:
+                return sum(1 for n in js.names if n.endswith("_steer"))
+        return None
+
+
+def match_topics(recorded: dict[str, str]) -> dict[str, str]:
+    """Map logical names to recorded topic names.
+
+    Parameters
+    ----------
+    recorded : dict of str to str
+        Recorded topic name -> msgtype.
+
+    Returns
+    -------
+    dict of str to str
+        Logical name -> recorded name, for the logical names with a matching name *and* type.
+    """
+    out = {}
+    for logical in TOPICS:
+        candidates = [
+            name
+            for name, msgtype in recorded.items()
+            if name.rstrip("/").split("/")[-1] == logical and msgtype in _EXPECTED_TYPES[logical]
+        ]
+        if candidates:
+            out[logical] = min(candidates, key=lambda n: (len(n), n))
+    return out
+
+
+def _message_class(msgtype: str):
+    pkg, _, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
+def _joint_series(t: list[float], msgs: list) -> JointSeries:
+    names: list[str] = []
+    for m in msgs:
+        for n in m.name:
+            if n not in names:
+                names.append(n)
+    index = {n: j for j, n in enumerate(names)}
+    k, jn = len(msgs), len(names)
+    arrays = {f: np.full((k, jn), np.nan) for f in ("position", "velocity", "effort")}
+    for row, m in enumerate(msgs):
+        cols = [index[n] for n in m.name]
+        for f, arr in arrays.items():
+            vals = np.asarray(getattr(m, f), dtype=np.float64)
+            if vals.size == len(cols):
+                arr[row, cols] = vals
+    return JointSeries(np.asarray(t), tuple(names), **arrays)
+
+
+def load_run(path: str | Path, topics: tuple[str, ...] | list[str] | None = None) -> RunData:
+    """Read a bag into :class:`RunData`.
+
+    Parameters
+    ----------
+    path : str or Path
+        A bag directory or one ``.mcap`` file.
+    topics : sequence of str, optional
+        Logical names (from :data:`TOPICS`) to decode; all when None. The others stay ``None``
+        and are not listed as missing (decoding is most of the loading time).
+
+    Returns
+    -------
+    RunData
+
+    Raises
+    ------
+    omni_vehicle.bag.BagError
+        If the path is not a readable bag.
+    """
+    from rclpy.serialization import deserialize_message
+
+    from omni_vehicle.ros.conversions import (
+        MessageError,
+        odometry_to_arrays,
+        status_level,
+        status_values,
+        traction_from_msg,
+        twist_to_array,
+    )
+
+    wanted = TOPICS if topics is None else tuple(topics)
+    unknown = sorted(set(wanted) - set(TOPICS))
+    if unknown:
+        raise ValueError(f"topics: unknown logical name(s) {unknown}; known: {list(TOPICS)}")
+    reader = BagReader(path)
+    recorded = {name: info.msgtype for name, info in reader.topics.items()}
+    topics = {k: v for k, v in match_topics(recorded).items() if k in wanted}
+    by_recorded = {rec: logical for logical, rec in topics.items()}
+    classes = {logical: {} for logical in topics}
+    raw: dict[str, list[tuple[int, object]]] = {logical: [] for logical in topics}
+    skipped = {logical: 0 for logical in topics}
+
+    for bm in reader.messages(topics=set(by_recorded)):
+        logical = by_recorded[bm.topic]
+        cls = classes[logical].get(bm.msgtype)
+        if cls is None:
+            cls = classes[logical][bm.msgtype] = _message_class(bm.msgtype)
+        try:
+            raw[logical].append((bm.log_time_ns, deserialize_message(bm.data, cls)))
+        except Exception:  # undecodable bytes: skip, count, report
+            skipped[logical] += 1
+
+    starts = [msgs[0][0] for msgs in raw.values() if msgs]
+    t0_ns = min(starts) if starts else 0
+    run = RunData(bag_path=Path(path), t0_ns=t0_ns, topics=dict(topics), skipped=skipped)
+
+    def times(items) -> list[float]:
+        return [(t - t0_ns) * 1e-9 for t, _ in items]
+
+    for logical in ("cmd_vel", "cmd_vel_limited"):
+        t_list, tw_list = [], []
+        for t_ns, msg in raw.get(logical, []):
+            try:
+                tw_list.append(twist_to_array(msg))
+                t_list.append((t_ns - t0_ns) * 1e-9)
+            except MessageError:
+                skipped[logical] += 1
+        if t_list:
+            setattr(run, logical, TwistSeries(np.asarray(t_list), np.asarray(tw_list)))
+
+    for logical in ("pod_setpoints", "joint_states"):
+        items = raw.get(logical, [])
+        if items:
+            setattr(run, logical, _joint_series(times(items), [m for _, m in items]))
+
+    if raw.get("odom"):
+        poses, twists = zip(*(odometry_to_arrays(m) for _, m in raw["odom"]), strict=True)
+        pose = np.asarray(poses)
+        pose[:, 2] = np.unwrap(pose[:, 2])
+        run.odom = OdomSeries(np.asarray(times(raw["odom"])), pose, np.asarray(twists))
+
+    if raw.get("traction"):
+        t_list, tables = [], []
+        for t_ns, msg in raw["traction"]:
+            try:
+                table = traction_from_msg(msg)
+            except MessageError:
+                skipped["traction"] += 1
+                continue
+            if tables and table.shape != tables[0].shape:
+                skipped["traction"] += 1
+                continue
+            tables.append(table)
+            t_list.append((t_ns - t0_ns) * 1e-9)
+        if tables:
+            run.traction = TractionSeries(np.asarray(t_list), np.asarray(tables))
+
+    if raw.get("diagnostics"):
+        records = []
+        for t_ns, msg in raw["diagnostics"]:
+            for status in msg.status:
+                records.append(
+                    DiagnosticRecord(
+                        (t_ns - t0_ns) * 1e-9,
+                        status.name,
+                        status_level(status),
+                        status.message,
+                        status_values(status),
+                    )
+                )
+        run.diagnostics = records
+
+    run.missing = [
+        logical
+        for logical in wanted
+        if (run.diagnostics if logical == "diagnostics" else getattr(run, logical)) is None
+    ]
+    run.skipped = {k: v for k, v in skipped.items() if v}
+    return run

@@ -1,0 +1,465 @@
+"""Actuator-sizing numbers from a recorded run: pure functions on arrays, plus summary.md.
+
+Definitions (the README and ``summary.md`` repeat them):
+
+* Per motor (each ``pod<i>_steer`` and ``pod<i>_wheel`` joint of ``joint_states``: effort =
+  motor torque tau in N m, velocity = joint rate omega in rad/s), over the finite samples, with
+  time integrals by the trapezoidal rule on the sample times and T the sampled span:
+
+  - ``peak_torque_Nm`` = max |tau|;  ``rms_torque_Nm`` = sqrt(int tau^2 dt / T)
+  - ``peak_speed_rad_s`` = max |omega|
+  - mechanical power p = tau * omega (W; > 0 when the motor drives, < 0 when it brakes)
+  - ``peak_power_W`` = max(p, 0) (motoring); ``peak_regen_power_W`` = max(-p, 0) (braking)
+  - ``mean_power_W`` = int max(p, 0) dt / T (the average a supply must deliver, no regeneration
+    credit); ``mean_abs_power_W`` = int |p| dt / T (average throughput, for motor heating)
+  - ``energy_J`` = int max(p, 0) dt; ``regen_energy_J`` = int max(-p, 0) dt
+
+* Traction (``traction`` topic): utilisation u = |ground force| / (mu F_z) per pod.
+  ``min_traction_margin`` = 1 - max u over all samples and pods. A slip interval is a maximal run
+  of consecutive samples of one pod with u >= 1; ``start_s`` and ``end_s`` are the times of its
+  first and last sample (no interpolation; a one-sample interval has start == end).
+
+* Internal (fighting) force between pods: the ground forces f_i = lambda_roll h_i + lambda_lat n_i
+  (the Lagrange multipliers, body axes, at the contact points p_i) stacked into F (2N,) split
+  into F = G^+ G F + F_int, where G (3 x 2N) maps them to the net planar wrench (F_x, F_y, M_z at
+  O). G^+ G F is the smallest set of contact forces producing the same net wrench (what moving
+  the vehicle needs); F_int lies in the null space of G: self-equilibrated forces with zero net
+  force and moment, which only squeeze or shear the chassis (the pods fighting each other).
+  ``peak_N`` = max over time and pods of |F_int,i|; ``peak_norm_N`` = max over time of ||F_int||.
+  The steering angles beta come from ``joint_states`` (linearly interpolated to the traction
+  times), the geometry from the vehicle description.
+
+* Tracking (needs ``cmd_vel`` and ``odom``): measured pose against the commanded trajectory
+  (:mod:`omni_vehicle.report.trajectory`) at the odom times; maximum position error (m) and
+  maximum |heading error| (rad), with their times.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Any
+
+import numpy as np
+
+from omni_vehicle.interfaces import TRACTION_ERROR
+from omni_vehicle.report.loader import JointSeries, RunData, TractionSeries
+
+#: Schema id of summary.json (bump when a key changes meaning).
+SCHEMA = "omni_vehicle.report.summary/1"
+
+
+def finite_or_none(value) -> float | None:
+    """``float(value)`` if finite, else None (JSON has no NaN)."""
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def _trapz(y: np.ndarray, t: np.ndarray) -> float:
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t))) if t.size > 1 else 0.0
+
+
+def motor_stats(t_s: np.ndarray, velocity: np.ndarray, effort: np.ndarray) -> dict[str, Any]:
+    """Sizing numbers of one motor (definitions in the module docstring).
+
+    Parameters
+    ----------
+    t_s : ndarray, shape (K,)
+        Sample times, s.
+    velocity : ndarray, shape (K,)
+        Joint rate, rad/s.
+    effort : ndarray, shape (K,)
+        Motor torque, N m.
+
+    Returns
+    -------
+    dict
+        Keys ``peak_torque_Nm``, ``rms_torque_Nm``, ``peak_speed_rad_s``, ``peak_power_W``,
+        ``peak_regen_power_W``, ``mean_power_W``, ``mean_abs_power_W``, ``energy_J``,
+        ``regen_energy_J``, ``samples``; values None when there are no finite samples.
+    """
+    t = np.asarray(t_s, dtype=float)
+    w = np.asarray(velocity, dtype=float)
+    tau = np.asarray(effort, dtype=float)
+    ok = np.isfinite(t) & np.isfinite(w) & np.isfinite(tau)
+    t, w, tau = t[ok], w[ok], tau[ok]
+    keys = (
+        "peak_torque_Nm",
+        "rms_torque_Nm",
+        "peak_speed_rad_s",
+        "peak_power_W",
+        "peak_regen_power_W",
+        "mean_power_W",
+        "mean_abs_power_W",
+        "energy_J",
+        "regen_energy_J",
+    )
+    if t.size == 0:
+        return {**dict.fromkeys(keys), "samples": 0}
+    p = tau * w
+    span = float(t[-1] - t[0])
+    energy = _trapz(np.maximum(p, 0.0), t)
+    regen = _trapz(np.maximum(-p, 0.0), t)
+    throughput = _trapz(np.abs(p), t)
+    if span > 0.0:
+        rms = math.sqrt(_trapz(tau * tau, t) / span)
+        mean_p, mean_abs = energy / span, throughput / span
+    else:
+        rms, mean_p, mean_abs = float(abs(tau[0])), math.nan, math.nan
+    values = (
+        np.max(np.abs(tau)),
+        rms,
+        np.max(np.abs(w)),
+        max(np.max(p), 0.0),
+        max(np.max(-p), 0.0),
+        mean_p,
+        mean_abs,
+        energy,
+        regen,
+    )
+    return {
+        **{k: finite_or_none(v) for k, v in zip(keys, values, strict=True)},
+        "samples": int(t.size),
+    }
+
+
+def motor_limits(vehicle, name: str):
+    """The vehicle's MotorLimits of joint ``pod<i>_steer|wheel`` (None if unknown)."""
+    m = re.fullmatch(r"pod(\d+)_(steer|wheel)", name)
+    if vehicle is None or m is None or not 1 <= int(m.group(1)) <= vehicle.n_pods:
+        return None
+    pod = vehicle.pods[int(m.group(1)) - 1]
+    return pod.steer_motor if m.group(2) == "steer" else pod.wheel_motor
+
+
+def time_at_limit(t_s: np.ndarray, values: np.ndarray, limit: float, rel: float = 0.995) -> float:
+    """Time spent with |values| >= rel * limit, s (each sample held until the next one)."""
+    t = np.asarray(t_s, dtype=float)
+    if t.size < 2:
+        return 0.0
+    at = np.abs(np.nan_to_num(np.asarray(values, dtype=float)[:-1])) >= rel * limit
+    return float(np.sum(np.diff(t)[at]))
+
+
+def motors_summary(js: JointSeries, vehicle=None) -> dict[str, dict[str, Any]]:
+    """:func:`motor_stats` of every joint of ``joint_states``, keyed by joint name.
+
+    With ``vehicle``, each joint also gets its motor's limits and how close the run came:
+    ``torque_limit_Nm``, ``speed_limit_rad_s``, ``power_limit_W``, ``peak_torque_fraction``
+    (peak / limit) and ``time_at_torque_limit_s`` (|tau| >= 99.5 % of the limit: the motor
+    saturated, so the run was shaped by the motor rather than by the command).
+    """
+    out = {}
+    for j, name in enumerate(js.names):
+        stats = motor_stats(js.t_s, js.velocity[:, j], js.effort[:, j])
+        kind = "steer" if name.endswith("_steer") else "wheel" if name.endswith("_wheel") else ""
+        entry = {"kind": kind, **stats}
+        limits = motor_limits(vehicle, name)
+        if limits is not None:
+            peak = stats["peak_torque_Nm"]
+            entry.update(
+                torque_limit_Nm=limits.torque_Nm,
+                speed_limit_rad_s=limits.speed_radps,
+                power_limit_W=limits.power_W,
+                peak_torque_fraction=None if peak is None else peak / limits.torque_Nm,
+                time_at_torque_limit_s=time_at_limit(js.t_s, js.effort[:, j], limits.torque_Nm),
+            )
+        out[name] = entry
+    return out
+
+
+def slip_intervals(t_s: np.ndarray, utilization: np.ndarray) -> list[dict[str, Any]]:
+    """Maximal runs of samples with utilisation >= 1, per pod.
+
+    Parameters
+    ----------
+    t_s : ndarray, shape (K,)
+    utilization : ndarray, shape (K, N)
+
+    Returns
+    -------
+    list of dict
+        ``{"pod": i (1-based), "start_s", "end_s", "duration_s", "peak_utilization"}``, sorted
+        by start time then pod.
+    """
+    u = np.asarray(utilization, dtype=float)
+    out = []
+    for i in range(u.shape[1]):
+        slip = np.nan_to_num(u[:, i], nan=0.0) >= TRACTION_ERROR
+        if not slip.any():
+            continue
+        edges = np.diff(np.concatenate(([0], slip.astype(np.int8), [0])))
+        starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+        for a, b in zip(starts, ends, strict=True):
+            out.append(
+                {
+                    "pod": i + 1,
+                    "start_s": float(t_s[a]),
+                    "end_s": float(t_s[b]),
+                    "duration_s": float(t_s[b] - t_s[a]),
+                    "peak_utilization": float(np.max(u[a : b + 1, i])),
+                }
+            )
+    return sorted(out, key=lambda d: (d["start_s"], d["pod"]))
+
+
+def traction_summary(tr: TractionSeries) -> dict[str, Any]:
+    """Traction margin, slip intervals and load extremes (module docstring)."""
+    u = tr.field("traction_utilization")
+    fz = tr.field("normal_load_N")
+    force = tr.field("ground_force_N")
+    if not np.isfinite(u).any():
+        return {"max_utilization": None, "min_traction_margin": None, "slip_intervals": []}
+    k, i = np.unravel_index(np.nanargmax(u), u.shape)
+    return {
+        "max_utilization": float(u[k, i]),
+        "min_traction_margin": float(1.0 - u[k, i]),
+        "at_time_s": float(tr.t_s[k]),
+        "at_pod": int(i + 1),
+        "slip_intervals": slip_intervals(tr.t_s, u),
+        "peak_ground_force_N": [finite_or_none(v) for v in np.nanmax(force, axis=0)],
+        "peak_normal_load_N": [finite_or_none(v) for v in np.nanmax(fz, axis=0)],
+        "min_normal_load_N": [finite_or_none(v) for v in np.nanmin(fz, axis=0)],
+    }
+
+
+def ground_force_matrix(contact_m: np.ndarray) -> np.ndarray:
+    """G mapping stacked contact forces [f_1x, f_1y, f_2x, ...] to (F_x, F_y, M_z) at O.
+
+    Parameters
+    ----------
+    contact_m : ndarray, shape (K, N, 2)
+        Contact points p_i in body axes, m.
+
+    Returns
+    -------
+    ndarray, shape (K, 3, 2N)
+    """
+    k, n, _ = contact_m.shape
+    g = np.zeros((k, 3, 2 * n))
+    g[:, 0, 0::2] = 1.0
+    g[:, 1, 1::2] = 1.0
+    g[:, 2, 0::2] = -contact_m[:, :, 1]  # M_z = p_x f_y - p_y f_x
+    g[:, 2, 1::2] = contact_m[:, :, 0]
+    return g
+
+
+def internal_forces(
+    heading: np.ndarray,
+    normal: np.ndarray,
+    contact_m: np.ndarray,
+    lambda_roll: np.ndarray,
+    lambda_lat: np.ndarray,
+) -> np.ndarray:
+    """Self-equilibrated part of the per-pod ground forces (module docstring).
+
+    Parameters
+    ----------
+    heading, normal : ndarray, shape (K, N, 2)
+        h_i and n_i in body axes.
+    contact_m : ndarray, shape (K, N, 2)
+        Contact points, m.
+    lambda_roll, lambda_lat : ndarray, shape (K, N)
+        Ground forces on the wheels along h_i and n_i, N.
+
+    Returns
+    -------
+    ndarray, shape (K, N, 2)
+        F_int per pod in body axes, N: zero net force and zero net moment about O.
+    """
+    f = lambda_roll[..., None] * heading + lambda_lat[..., None] * normal  # (K, N, 2)
+    k, n, _ = f.shape
+    stacked = f.reshape(k, 2 * n)
+    g = ground_force_matrix(contact_m)
+    net = np.einsum("kij,kj->ki", g, stacked)
+    moving = np.einsum("kij,kj->ki", np.linalg.pinv(g), net)  # G^+ (G F)
+    return (stacked - moving).reshape(k, n, 2)
+
+
+def beta_at(js: JointSeries, t_s: np.ndarray, n_pods: int) -> np.ndarray | None:
+    """Steering angles of ``pod<i>_steer`` linearly interpolated to ``t_s``, shape (K, N)."""
+    from omni_vehicle.interfaces import steer_joint
+
+    out = np.empty((np.asarray(t_s).size, n_pods))
+    for i in range(n_pods):
+        try:
+            col = js.column(steer_joint(i))
+        except KeyError:
+            return None
+        pos = js.position[:, col]
+        ok = np.isfinite(pos)
+        if not ok.any():
+            return None
+        # unwrap before interpolating so a wrap at +-pi does not sweep through zero
+        out[:, i] = np.interp(t_s, js.t_s[ok], np.unwrap(pos[ok]))
+    return out
+
+
+def internal_force_summary(run: RunData, vehicle) -> tuple[dict[str, Any], np.ndarray | None]:
+    """Peak internal force; also returns the per-pod magnitudes (K, N) for the figure."""
+    from omni_vehicle.model.geometry import pod_frames
+
+    tr = run.traction
+    if tr is None or run.joint_states is None or vehicle is None:
+        return {"peak_N": None, "note": "needs traction, joint_states and the vehicle"}, None
+    if vehicle.n_pods != tr.n_pods:
+        note = f"vehicle has {vehicle.n_pods} pods, bag {tr.n_pods}"
+        return {"peak_N": None, "note": note}, None
+    beta = beta_at(run.joint_states, tr.t_s, tr.n_pods)
+    lam_r, lam_l = tr.field("lambda_roll_N"), tr.field("lambda_lat_N")
+    ok = np.all(np.isfinite(lam_r) & np.isfinite(lam_l), axis=1)
+    if beta is None or not ok.any():
+        return {"peak_N": None, "note": "no steering angles or multipliers recorded"}, None
+    frames = pod_frames(vehicle, beta[ok])
+    f_int = internal_forces(frames.heading, frames.normal, frames.contact_m, lam_r[ok], lam_l[ok])
+    mag = np.full(lam_r.shape, np.nan)
+    mag[ok] = np.linalg.norm(f_int, axis=2)
+    norm = np.sqrt(np.nansum(mag**2, axis=1))
+    norm[~ok] = np.nan
+    k, i = np.unravel_index(np.nanargmax(mag), mag.shape)
+    kn = int(np.nanargmax(norm))
+    return {
+        "peak_N": float(mag[k, i]),
+        "at_time_s": float(tr.t_s[k]),
+        "at_pod": int(i + 1),
+        "peak_norm_N": float(norm[kn]),
+        "peak_norm_time_s": float(tr.t_s[kn]),
+    }, mag
+
+
+def tracking_summary(t_s: np.ndarray, error: dict[str, np.ndarray]) -> dict[str, Any]:
+    """Maximum and RMS tracking errors with their times."""
+    pos, head = error["position_m"], np.abs(error["heading_rad"])
+    kp, kh = int(np.argmax(pos)), int(np.argmax(head))
+    return {
+        "max_position_error_m": float(pos[kp]),
+        "max_position_error_time_s": float(t_s[kp]),
+        "rms_position_error_m": float(np.sqrt(np.mean(pos**2))),
+        "max_heading_error_rad": float(head[kh]),
+        "max_heading_error_time_s": float(t_s[kh]),
+        "final_position_error_m": float(pos[-1]),
+        "final_heading_error_rad": float(error["heading_rad"][-1]),
+    }
+
+
+def diagnostics_summary(run: RunData) -> dict[str, Any]:
+    """Worst level and ERROR count per diagnostic status name."""
+    out: dict[str, Any] = {}
+    for rec in run.diagnostics or []:
+        entry = out.setdefault(rec.name, {"worst_level": 0, "error_count": 0, "warn_count": 0})
+        if rec.level <= 2:  # STALE (3) says nothing about the vehicle
+            entry["worst_level"] = max(entry["worst_level"], rec.level)
+        entry["error_count"] += rec.level == 2
+        entry["warn_count"] += rec.level == 1
+    return out
+
+
+# ------------------------------------------------------------------------------ markdown
+def _fmt(v, digits: int = 4) -> str:
+    if v is None:
+        return "n/a"
+    if isinstance(v, float):
+        return f"{v:.{digits}g}"
+    return str(v)
+
+
+def summary_markdown(summary: dict[str, Any]) -> str:
+    """Human-readable ``summary.md`` of a :func:`omni_vehicle.report.compute_summary` dict."""
+    lines = [f"# Run summary: {summary['bag']}", ""]
+    lines.append(f"Duration {_fmt(summary['duration_s'])} s (bag log time).")
+    if summary["topics"]["missing"]:
+        lines.append(
+            f"**Missing topics:** {', '.join(summary['topics']['missing'])} "
+            "(the numbers and figures that need them are left out)."
+        )
+    for note in summary.get("notes", []):
+        lines.append(f"- {note}")
+    lines += ["", "## Motors", ""]
+    motors = summary.get("motors") or {}
+    if motors:
+        lines.append(
+            "| joint | peak torque (N m) | RMS torque (N m) | peak speed (rad/s) | "
+            "peak power (W) | mean power (W) | mean abs power (W) | energy (J) | "
+            "peak / limit torque | at torque limit (s) |"
+        )
+        lines.append("|---|---|---|---|---|---|---|---|---|---|")
+        for name, m in motors.items():
+            cells = [
+                m["peak_torque_Nm"],
+                m["rms_torque_Nm"],
+                m["peak_speed_rad_s"],
+                m["peak_power_W"],
+                m["mean_power_W"],
+                m["mean_abs_power_W"],
+                m["energy_J"],
+                m.get("peak_torque_fraction"),
+                m.get("time_at_torque_limit_s"),
+            ]
+            lines.append(f"| {name} | " + " | ".join(_fmt(c) for c in cells) + " |")
+        saturated = [n for n, m in motors.items() if (m.get("time_at_torque_limit_s") or 0) > 0]
+        if saturated:
+            lines += [
+                "",
+                f"**Torque limit reached** by {', '.join(saturated)}: those motors "
+                "saturated, so they are too small for this manoeuvre (or the command is too "
+                "aggressive); the torques shown are the limit, not the demand.",
+            ]
+        lines += [
+            "",
+            "Power p = torque x joint rate. Peak and mean power count motoring "
+            "(p > 0) only; mean abs power averages |p|; energy integrates p > 0 "
+            "(no regeneration credit).",
+        ]
+    else:
+        lines.append("No joint_states: no motor numbers.")
+    lines += ["", "## Traction", ""]
+    tr = summary.get("traction")
+    if tr and tr.get("max_utilization") is not None:
+        lines.append(
+            f"Minimum traction margin {_fmt(tr['min_traction_margin'])} (max "
+            f"utilisation {_fmt(tr['max_utilization'])} at {_fmt(tr['at_time_s'])} s, "
+            f"pod {tr['at_pod']})."
+        )
+        slips = tr["slip_intervals"]
+        if slips:
+            lines += ["", "| pod | start (s) | end (s) | peak utilisation |", "|---|---|---|---|"]
+            lines += [
+                f"| {s['pod']} | {_fmt(s['start_s'])} | {_fmt(s['end_s'])} | "
+                f"{_fmt(s['peak_utilization'])} |"
+                for s in slips
+            ]
+        else:
+            lines.append("No predicted slip (utilisation stayed below 1).")
+    else:
+        lines.append("No traction data.")
+    lines += ["", "## Internal (fighting) force between pods", ""]
+    fi = summary.get("internal_force") or {}
+    if fi.get("peak_N") is not None:
+        lines.append(
+            f"Peak {_fmt(fi['peak_N'])} N on pod {fi['at_pod']} at "
+            f"{_fmt(fi['at_time_s'])} s; peak norm over all pods "
+            f"{_fmt(fi['peak_norm_N'])} N. The self-equilibrated part of the ground "
+            "forces (zero net force and moment): what the pods push against each other."
+        )
+    else:
+        lines.append(f"Not computed: {fi.get('note', 'no data')}.")
+    lines += ["", "## Tracking", ""]
+    tk = summary.get("tracking")
+    if tk:
+        lines.append(
+            f"Max position error {_fmt(tk['max_position_error_m'])} m at "
+            f"{_fmt(tk['max_position_error_time_s'])} s; max heading error "
+            f"{_fmt(tk['max_heading_error_rad'])} rad at "
+            f"{_fmt(tk['max_heading_error_time_s'])} s (against the integral of "
+            "cmd_vel)."
+        )
+    else:
+        lines.append("Not computed: needs cmd_vel and odom.")
+    figs = summary.get("figures") or {}
+    if figs:
+        lines += ["", "## Figures", ""]
+        lines += [f"- ![{name}]({path})" for name, path in figs.items()]
+    skipped = summary.get("figures_skipped") or {}
+    if skipped:
+        lines += ["", "Figures not drawn: " + "; ".join(f"{k} ({v})" for k, v in skipped.items())]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,1 @@
+"""The one floor that sees both ROS messages and numpy arrays."""

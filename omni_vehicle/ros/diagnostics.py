@@ -1,0 +1,97 @@
+"""Small diagnostics helpers: traction levels, per-pod statuses, throttled warnings with counts.
+
+ROS-light: builds ``diagnostic_msgs`` statuses through :mod:`omni_vehicle.ros.conversions` and
+logs through an rclpy logger, but holds no node.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from omni_vehicle.interfaces import (
+    TRACTION_ERROR,
+    TRACTION_FIELDS,
+    TRACTION_WARN,
+    traction_status_name,
+)
+from omni_vehicle.ros.conversions import ERROR, OK, WARN, diagnostic_status
+
+_UTILIZATION = TRACTION_FIELDS.index("traction_utilization")
+
+
+def traction_level(utilization: float) -> tuple[int, str]:
+    """Level and message of one pod's traction: OK < 0.8 <= WARN < 1.0 <= ERROR.
+
+    A non-finite utilisation (a model failure) is an ERROR too.
+    """
+    if not np.isfinite(utilization):
+        return ERROR, "traction utilisation not finite"
+    if utilization >= TRACTION_ERROR:
+        return ERROR, "slip predicted"
+    if utilization >= TRACTION_WARN:
+        return WARN, "traction near the friction limit"
+    return OK, "traction OK"
+
+
+def traction_statuses(table: np.ndarray, hardware_id: str = "") -> list:
+    """One ``omni_vehicle/pod<i>/traction`` status per row of an (N, F) traction table.
+
+    The KeyValues are :data:`~omni_vehicle.interfaces.TRACTION_FIELDS` in order; the level
+    follows :func:`traction_level` of the row's ``traction_utilization``.
+    """
+    statuses = []
+    for i, row in enumerate(table):
+        level, message = traction_level(float(row[_UTILIZATION]))
+        values = dict(zip(TRACTION_FIELDS, (float(v) for v in row), strict=True))
+        statuses.append(
+            diagnostic_status(traction_status_name(i), level, message, values, hardware_id)
+        )
+    return statuses
+
+
+class ThrottledWarnings:
+    """Warnings throttled per problem key, with a count of every occurrence.
+
+    Each key (e.g. ``"cmd_vel"``) is logged at most once per ``period_s`` of steady (wall)
+    time, so a flood of bad messages at any simulation speed gives one line per period that
+    says how many were suppressed; :attr:`counts` keeps the totals for diagnostics.
+
+    Parameters
+    ----------
+    logger : rclpy logger
+        Where the warnings go (``node.get_logger()``).
+    period_s : float
+        Minimum wall time between two lines of the same key.
+    clock : callable
+        Monotonic time source in seconds (injectable for tests).
+    """
+
+    def __init__(self, logger, period_s: float = 2.0, clock: Callable[[], float] = time.monotonic):
+        self._logger = logger
+        self._period_s = float(period_s)
+        self._clock = clock
+        self._last: dict[str, float] = {}
+        self._suppressed: dict[str, int] = {}
+        self.counts: dict[str, int] = {}
+
+    def warn(self, key: str, text: str) -> bool:
+        """Count one occurrence of ``key``; log ``text`` unless throttled. True if logged."""
+        self.counts[key] = self.counts.get(key, 0) + 1
+        now = self._clock()
+        last = self._last.get(key)
+        if last is not None and now - last < self._period_s:
+            self._suppressed[key] = self._suppressed.get(key, 0) + 1
+            return False
+        suppressed = self._suppressed.pop(key, 0)
+        if suppressed:
+            text += f" ({suppressed} more since the last report)"
+        self._last[key] = now
+        self._logger.warning(text)
+        return True
+
+    def total(self) -> int:
+        """Number of occurrences of all keys."""
+        return sum(self.counts.values())

@@ -1,0 +1,504 @@
+"""ROS parameters declared from validated frozen dataclasses, through one function.
+
+A node's configuration is a frozen dataclass whose ``__post_init__`` raises ``ValueError`` naming
+the field, the value and the rule. Each field carries its ROS description (units, what goes
+wrong if it is wrong, range, read-only) in ``dataclasses.field(metadata=...)``, written with
+:func:`ros_param`. :func:`declare_config` declares one ROS parameter per field with a
+``ParameterDescriptor``, reads the values (defaults, ``--params-file``, ``-p name:=value``),
+builds the dataclass and so validates it, and raises :class:`ConfigError` with a message that
+says what to fix. Dataclasses that carry no ROS metadata (the model's ``ControllerConfig``) are
+declared too: descriptions come from their numpydoc docstring, units from the name suffix.
+
+Floating-point parameters accept integers (``-p rate_hz:=100``); a wrong type or an out-of-range
+value fails at start-up, not at the first message.
+
+Also here: the ``vehicle_file`` parameter's default (the installed
+``share/omni_vehicle/config/navy_vehicle.yaml``, else the repository's ``config/``) and the loader
+that turns it into a model ``Vehicle``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import typing
+from collections.abc import Callable
+from pathlib import Path
+
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+
+#: Key of the ROS metadata in ``dataclasses.field(metadata=...)``.
+ROS_METADATA = "ros"
+
+#: Package whose share directory holds the installed config files.
+PACKAGE = "omni_vehicle"
+DEFAULT_VEHICLE_FILE_NAME = "navy_vehicle.yaml"
+
+_UNIT_SUFFIXES = (
+    ("_Nms_per_rad", "N m s/rad"),
+    ("_Nm_per_rad", "N m/rad"),
+    ("_per_s", "1/s"),
+    ("_radps2", "rad/s^2"),
+    ("_mps2", "m/s^2"),
+    ("_radps", "rad/s"),
+    ("_mps", "m/s"),
+    ("_rad", "rad"),
+    ("_hz", "Hz"),
+    ("_Nm", "N m"),
+    ("_kgm2", "kg m^2"),
+    ("_kg", "kg"),
+    ("_W", "W"),
+    ("_N", "N"),
+    ("_m", "m"),
+    ("_s", "s"),
+)
+
+
+class ConfigError(ValueError):
+    """Invalid node configuration; the message says which parameter and how to fix it."""
+
+
+@dataclasses.dataclass(frozen=True)
+class ParamSpec:
+    """ROS metadata of one configuration field.
+
+    Attributes
+    ----------
+    description : str
+        What the parameter does and what goes wrong if it is wrong.
+    unit : str
+        SI unit shown in the descriptor ("" = dimensionless or not a number).
+    low, high : float or None
+        Inclusive range of a number (``floating_point_range`` / ``integer_range``). Strict
+        bounds (``> 0``) are enforced by the dataclass's own validation.
+    read_only : bool
+        True when a change at run time makes no sense (structure, rates, frames).
+    choices : tuple of str
+        Allowed values of a string parameter (listed in the descriptor).
+    """
+
+    description: str
+    unit: str = ""
+    low: float | None = None
+    high: float | None = None
+    read_only: bool = True
+    choices: tuple[str, ...] = ()
+
+
+def ros_param(
+    default,
+    description: str,
+    *,
+    unit: str = "",
+    low: float | None = None,
+    high: float | None = None,
+    read_only: bool = True,
+    choices: tuple[str, ...] = (),
+):
+    """A dataclass field with a default and its ROS parameter metadata (see :class:`ParamSpec`)."""
+    spec = ParamSpec(description, unit, low, high, read_only, tuple(choices))
+    return dataclasses.field(default=default, metadata={ROS_METADATA: spec})
+
+
+# --------------------------------------------------------------------------------------------
+# field introspection
+# --------------------------------------------------------------------------------------------
+def _unit_from_name(name: str) -> str:
+    for suffix, unit in _UNIT_SUFFIXES:
+        if name.endswith(suffix):
+            return unit
+    return ""
+
+
+def _docstring_descriptions(cls: type) -> dict[str, str]:
+    """``{field: text}`` from the numpydoc ``Attributes``/``Parameters`` section of ``cls``.
+
+    ``a, b : float`` followed by indented text describes both ``a`` and ``b``.
+    """
+    doc = cls.__doc__ or ""
+    out: dict[str, str] = {}
+    current: list[str] = []
+    head = re.compile(r"^\s*([A-Za-z_]\w*(?:\s*,\s*[A-Za-z_]\w*)*)\s*:(?!:)")
+    for line in doc.splitlines():
+        match = head.match(line)
+        if match:
+            current = [n.strip() for n in match.group(1).split(",")]
+            for n in current:
+                out.setdefault(n, "")
+            continue
+        if current and line.strip():
+            for n in current:
+                out[n] = (out[n] + " " + line.strip()).strip()
+        elif not line.strip():
+            current = []
+    return out
+
+
+def _kind(annotation, default) -> str:
+    """One of ``bool``, ``int``, ``float``, ``str``, ``floats`` (a tuple of numbers)."""
+    if annotation in (bool,) or isinstance(default, bool):
+        return "bool"
+    if annotation is int or (annotation is None and isinstance(default, int)):
+        return "int"
+    if annotation is float or (annotation is None and isinstance(default, float)):
+        return "float"
+    if annotation is str or isinstance(default, str):
+        return "str"
+    origin = typing.get_origin(annotation)
+    if origin in (tuple, list) or isinstance(default, tuple | list):
+        return "floats"
+    if isinstance(default, int):
+        return "int"
+    if isinstance(default, float):
+        return "float"
+    raise TypeError(f"cannot map {annotation!r} (default {default!r}) to a ROS parameter type")
+
+
+def _field_default(f: dataclasses.Field):
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    raise TypeError(f"field {f.name} needs a default to become a ROS parameter")
+
+
+@dataclasses.dataclass(frozen=True)
+class _Entry:
+    name: str  # full ROS parameter name (prefix.field)
+    field: str
+    kind: str
+    default: object
+    spec: ParamSpec
+
+
+def _entries(config_cls: type, prefix: str) -> list[_Entry]:
+    hints = typing.get_type_hints(config_cls)
+    docs = _docstring_descriptions(config_cls)
+    entries = []
+    for f in dataclasses.fields(config_cls):
+        if not f.init:
+            continue
+        default = _field_default(f)
+        spec = f.metadata.get(ROS_METADATA)
+        if spec is None:
+            text = docs.get(f.name) or f"{config_cls.__name__}.{f.name}"
+            spec = ParamSpec(text, _unit_from_name(f.name), read_only=True)
+        hint = hints.get(f.name)
+        hint = None if hint is typing.Any else hint
+        entries.append(
+            _Entry(
+                f"{prefix}.{f.name}" if prefix else f.name,
+                f.name,
+                _kind(hint, default),
+                default,
+                spec,
+            )
+        )
+    return entries
+
+
+def _descriptor(entry: _Entry) -> ParameterDescriptor:
+    spec = entry.spec
+    text = spec.description
+    if spec.unit:
+        text = f"[{spec.unit}] {text}"
+    if spec.choices:
+        text += " One of: " + ", ".join(spec.choices) + "."
+    desc = ParameterDescriptor(description=text, read_only=spec.read_only)
+    if entry.kind == "float":
+        # Integers are accepted for doubles (-p rate_hz:=100); the type is checked by _convert.
+        desc.dynamic_typing = True
+        if spec.low is not None or spec.high is not None:
+            low = -math.inf if spec.low is None else float(spec.low)
+            high = math.inf if spec.high is None else float(spec.high)
+            desc.floating_point_range = [FloatingPointRange(from_value=low, to_value=high)]
+    elif entry.kind == "floats":
+        desc.dynamic_typing = True
+        desc.additional_constraints = "list of numbers"
+    elif entry.kind == "int" and (spec.low is not None or spec.high is not None):
+        low = -(2**63) if spec.low is None else int(spec.low)
+        high = 2**63 - 1 if spec.high is None else int(spec.high)
+        desc.integer_range = [IntegerRange(from_value=low, to_value=high, step=0)]
+    if spec.choices:
+        desc.additional_constraints = "one of: " + ", ".join(spec.choices)
+    return desc
+
+
+def _ros_default(entry: _Entry):
+    if entry.kind == "floats":
+        return [float(v) for v in entry.default]
+    if entry.kind == "float":
+        return float(entry.default)
+    return entry.default
+
+
+def _convert(entry: _Entry, value):
+    """The dataclass value of a ROS parameter value, or ConfigError naming the parameter."""
+    kind = entry.kind
+    if kind == "float":
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(_bad(entry, value, "must be a number"))
+        return float(value)
+    if kind == "floats":
+        try:
+            seq = list(value)
+        except TypeError:
+            raise ConfigError(_bad(entry, value, "must be a list of numbers")) from None
+        if any(isinstance(v, bool) or not isinstance(v, int | float) for v in seq):
+            raise ConfigError(_bad(entry, value, "must be a list of numbers"))
+        return tuple(float(v) for v in seq)
+    if kind == "str" and entry.spec.choices and value not in entry.spec.choices:
+        raise ConfigError(_bad(entry, value, "must be one of " + ", ".join(entry.spec.choices)))
+    return value
+
+
+def _bad(entry: _Entry, value, rule: str) -> str:
+    unit = f" ({entry.spec.unit})" if entry.spec.unit else ""
+    return f"parameter {entry.name!r} = {value!r} {rule}{unit}: {entry.spec.description}"
+
+
+def _fix_hint(node_name: str) -> str:
+    return (
+        f" Fix it in the parameters file of node {node_name!r} or on the command line "
+        "(--ros-args -p name:=value); `ros2 param describe` lists units and ranges."
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# the one declaration function
+# --------------------------------------------------------------------------------------------
+def declare_config(
+    node,
+    config_cls: type,
+    *,
+    prefix: str = "",
+    on_change: Callable[[object], None] | None = None,
+):
+    """Declare one ROS parameter per field of ``config_cls`` and return the validated instance.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node whose parameters these are.
+    config_cls : type
+        A frozen dataclass; every init field needs a default. Fields written with
+        :func:`ros_param` carry their description, unit, range and read-only flag; others get
+        theirs from the class docstring and the name suffix (``_s`` -> s, ``_radps`` -> rad/s).
+    prefix : str
+        Prefix of the ROS names (``controller`` -> ``controller.kp_wheel``).
+    on_change : callable, optional
+        Called with the new validated instance after a run-time change of a writable
+        parameter. Changes that fail validation are refused with the validation message.
+
+    Returns
+    -------
+    config_cls instance
+        Built from the parameter values, hence validated by its ``__post_init__``.
+
+    Raises
+    ------
+    ConfigError
+        A value of the wrong type, out of range or rejected by the dataclass, with the parameter
+        name, the rule and how to fix it.
+    """
+    entries = _entries(config_cls, prefix)
+    values: dict[str, object] = {}
+    hint = _fix_hint(node.get_name())
+    for entry in entries:
+        try:
+            param = node.declare_parameter(entry.name, _ros_default(entry), _descriptor(entry))
+        except InvalidParameterTypeException as exc:
+            raise ConfigError(
+                _bad(entry, getattr(exc, "parameter", "?"), f"has the wrong type ({exc})")
+                + "."
+                + hint
+            ) from None
+        except InvalidParameterValueException as exc:
+            raise ConfigError(
+                f"parameter {entry.name!r}: {exc}. {entry.spec.description}" + hint
+            ) from None
+        if param.value is None:
+            values[entry.field] = entry.default
+            continue
+        try:
+            values[entry.field] = _convert(entry, param.value)
+        except ConfigError as exc:
+            raise ConfigError(f"{exc}.{hint}") from None
+    try:
+        config = config_cls(**values)
+    except (ValueError, TypeError) as exc:
+        where = f" (parameters under {prefix!r})" if prefix else ""
+        raise ConfigError(f"invalid configuration{where}: {exc}." + hint) from None
+
+    if on_change is not None:
+        by_name = {e.name: e for e in entries}
+        state = {"config": config}
+
+        def candidate(params) -> object:
+            changes = {}
+            for p in params:
+                entry = by_name.get(p.name)
+                if entry is not None:
+                    changes[entry.field] = _convert(entry, p.value)
+            return dataclasses.replace(state["config"], **changes) if changes else None
+
+        def validate(params) -> SetParametersResult:
+            try:
+                candidate(params)
+            except (ValueError, TypeError) as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+            return SetParametersResult(successful=True)
+
+        def apply(params) -> None:
+            try:
+                new = candidate(params)
+            except (ValueError, TypeError):
+                return
+            if new is not None:
+                state["config"] = new
+                on_change(new)
+
+        node.add_on_set_parameters_callback(validate)
+        node.add_post_set_parameters_callback(apply)
+    return config
+
+
+def parameter_table(config_cls: type, prefix: str = "") -> list[dict[str, str]]:
+    """Rows ``{name, default, unit, description, read_only}`` of a config (for docs and tests)."""
+    rows = []
+    for entry in _entries(config_cls, prefix):
+        rows.append(
+            {
+                "name": entry.name,
+                "default": repr(entry.default),
+                "unit": entry.spec.unit,
+                "description": entry.spec.description,
+                "read_only": str(entry.spec.read_only),
+            }
+        )
+    return rows
+
+
+# --------------------------------------------------------------------------------------------
+# vehicle file
+# --------------------------------------------------------------------------------------------
+def default_vehicle_file() -> Path:
+    """The shipped vehicle description.
+
+    ``share/omni_vehicle/config/navy_vehicle.yaml`` when the package is installed with colcon
+    (found through the ament index), else ``config/navy_vehicle.yaml`` of this source tree.
+    """
+    try:
+        from ament_index_python.packages import (
+            PackageNotFoundError,
+            get_package_share_directory,
+        )
+
+        try:
+            share = Path(get_package_share_directory(PACKAGE))
+            candidate = share / "config" / DEFAULT_VEHICLE_FILE_NAME
+            if candidate.is_file():
+                return candidate
+        except (PackageNotFoundError, ValueError, LookupError, OSError):
+            pass
+    except ImportError:  # pragma: no cover - ament_index_python ships with rclpy
+        pass
+    return Path(__file__).resolve().parents[2] / "config" / DEFAULT_VEHICLE_FILE_NAME
+
+
+def load_vehicle_param(vehicle_file: str):
+    """The model ``Vehicle`` named by a ``vehicle_file`` parameter ("" = the shipped default).
+
+    Raises
+    ------
+    ConfigError
+        File missing or its ``vehicle`` section invalid, with the path and the model's message.
+    """
+    from omni_vehicle.model import load_vehicle
+
+    path = Path(vehicle_file).expanduser() if vehicle_file else default_vehicle_file()
+    if not path.is_file():
+        raise ConfigError(
+            f"parameter 'vehicle_file' = {vehicle_file!r}: no such file {str(path)!r}. Give the "
+            "path of a YAML file with a `vehicle` section (or '' for the shipped "
+            f"{DEFAULT_VEHICLE_FILE_NAME})."
+        )
+    try:
+        return load_vehicle(path)
+    except (ValueError, TypeError, KeyError, OSError) as exc:
+        raise ConfigError(
+            f"parameter 'vehicle_file' = {str(path)!r} is not a valid vehicle description: {exc}"
+        ) from None
+
+
+#: Prefix of the vehicle description given as ROS parameters (``--params-file
+#: config/navy_vehicle.yaml``: ``vehicle.chassis_mass_kg``, ``vehicle.pods.defaults.offset_m``).
+VEHICLE_PARAMETER_PREFIX = "vehicle."
+
+
+def vehicle_parameter_section(node) -> dict | None:
+    """The ``vehicle`` section given to ``node`` as parameters, as a nested dict (or None).
+
+    rclpy keeps the values of ``--params-file`` / ``-p`` for parameters a node has not
+    declared in ``Node._parameter_overrides``; the vehicle's nested keys are read from there.
+    """
+    overrides = getattr(node, "_parameter_overrides", None) or {}
+    section: dict = {}
+    for name, param in overrides.items():
+        if not name.startswith(VEHICLE_PARAMETER_PREFIX):
+            continue
+        parts = name[len(VEHICLE_PARAMETER_PREFIX) :].split(".")
+        where = section
+        for part in parts[:-1]:
+            where = where.setdefault(part, {})
+        value = param.value
+        where[parts[-1]] = list(value) if isinstance(value, list | tuple) else value
+    return section or None
+
+
+def load_node_vehicle(node, vehicle_file: str):
+    """The vehicle of a node: its ``vehicle.*`` parameters if given, else ``vehicle_file``.
+
+    A ``vehicle`` section passed as parameters (``--params-file config/navy_vehicle.yaml``, as
+    that file's header says) takes precedence over ``vehicle_file``; its keys are declared as
+    read-only parameters so ``ros2 param list`` shows what is simulated.
+
+    Raises
+    ------
+    ConfigError
+        The section or the file is not a valid vehicle (the model's message names the key).
+    """
+    from rcl_interfaces.msg import ParameterDescriptor as _Descriptor
+
+    from omni_vehicle.model import Vehicle
+
+    section = vehicle_parameter_section(node)
+    if section is None:
+        return load_vehicle_param(vehicle_file)
+    try:
+        vehicle = Vehicle.from_dict(section)
+    except (ValueError, TypeError, KeyError) as exc:
+        raise ConfigError(
+            f"the vehicle parameters (vehicle.* from the parameters file) are invalid: {exc}. "
+            "Fix the `vehicle` section of the file given with --params-file."
+        ) from None
+    if vehicle_file:
+        node.get_logger().warning(
+            f"vehicle_file {vehicle_file!r} ignored: the vehicle.* parameters describe the vehicle"
+        )
+    descriptor = _Descriptor(
+        description="Vehicle description (the `vehicle` section of the parameters file).",
+        read_only=True,
+        dynamic_typing=True,
+    )
+    for name, param in node._parameter_overrides.items():
+        if name.startswith(VEHICLE_PARAMETER_PREFIX) and not node.has_parameter(name):
+            node.declare_parameter(name, param.value, descriptor)
+    return vehicle

@@ -1,0 +1,93 @@
+"""``main(args)`` of a node: create it, spin, and shut down cleanly on Ctrl-C.
+
+Jazzy has no ``with rclpy.init()``; this is the house pattern in one place: a configuration
+error (bad parameter) is reported in one line and exits with status 2; SIGINT / external
+shutdown exits with 0 after destroying the node.
+
+Executor: rclpy's ``SingleThreadedExecutor`` rebuilds its wait set in Python for every wake-up
+(several hundred microseconds with a node's parameter services), which alone would cost the
+plant ~15 % of a core at 100 Hz. When rclpy ships the (C++) ``rclpy.experimental.EventsExecutor``
+(Jazzy's rclpy 7.1 does) a node process uses it; ``OMNI_VEHICLE_EXECUTOR=single`` selects the
+classic executor. Nodes do not depend on the choice (no guard conditions, no executor API).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable
+
+from omni_vehicle.ros.params import ConfigError
+
+#: Environment variable choosing the executor of a node process: ``events`` or ``single``.
+EXECUTOR_ENV = "OMNI_VEHICLE_EXECUTOR"
+
+
+def make_executor(context=None, kind: str | None = None):
+    """An executor on ``context``: ``events`` (EventsExecutor, if available) or ``single``.
+
+    Parameters
+    ----------
+    context : rclpy.context.Context, optional
+    kind : str, optional
+        Default: the ``OMNI_VEHICLE_EXECUTOR`` environment variable, else ``events``.
+    """
+    from rclpy.executors import SingleThreadedExecutor
+
+    kind = kind or os.environ.get(EXECUTOR_ENV, "events")
+    if kind == "events":
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:
+            pass
+        else:
+            return EventsExecutor(context=context)
+    elif kind != "single":
+        raise ValueError(f"{EXECUTOR_ENV} must be 'events' or 'single', got {kind!r}")
+    return SingleThreadedExecutor(context=context)
+
+
+def run_node(factory: Callable[[], object], args: list[str] | None = None) -> int:
+    """Run the node built by ``factory()`` until shutdown; return the exit status.
+
+    Parameters
+    ----------
+    factory : callable
+        Builds the node (after ``rclpy.init``), e.g. the Node subclass itself.
+    args : list of str, optional
+        Full argv, program name first; ROS arguments after ``--ros-args``.
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init(args=args)
+    try:
+        node = factory()
+    except ConfigError as exc:
+        print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
+        rclpy.try_shutdown()
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        rclpy.try_shutdown()
+        return 0
+    try:
+        executor = make_executor()
+    except ValueError as exc:
+        print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
+        node.destroy_node()
+        rclpy.try_shutdown()
+        return 2
+    try:
+        executor.add_node(node)
+        # spin_once in a loop rather than spin(): rclpy 7.1.6's EventsExecutor.spin() does
+        # not run timers; spin_once does, and raises ExternalShutdownException on shutdown.
+        while rclpy.ok(context=node.context):
+            executor.spin_once(timeout_sec=0.5)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.remove_node(node)
+        node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown()
+    return 0

@@ -1,0 +1,87 @@
+"""The report's pure pieces: exact twist integration, tracking error, internal forces, topics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from omni_vehicle.report.loader import match_topics
+from omni_vehicle.report.summary import ground_force_matrix, internal_forces, slip_intervals
+from omni_vehicle.report.trajectory import integrate_twist, tracking_error, wrap_angle
+
+
+def test_zero_order_hold_integration_is_an_exact_arc():
+    v, w = 0.4, 0.3
+    t = np.arange(0.0, 10.0, 0.37)  # irregular relative to the arc: exactness, not step size
+    tw = np.tile((v, 0.0, w), (t.size, 1))
+    t_eval = np.linspace(0.0, t[-1], 50)
+    pose = integrate_twist(t, tw, (1.0, 2.0, 0.0), t_eval=t_eval, cmd_timeout_s=1.0)
+    expected = np.column_stack(
+        (1.0 + v / w * np.sin(w * t_eval), 2.0 + v / w * (1 - np.cos(w * t_eval)), w * t_eval)
+    )
+    np.testing.assert_allclose(pose, expected, atol=1e-12)
+
+
+def test_pure_strafe_from_a_rotated_start_moves_along_the_rotated_axis():
+    t = np.array([0.0, 1.0, 2.0])
+    tw = np.array([[0.0, 0.5, 0.0]] * 3)
+    pose = integrate_twist(t, tw, (0.0, 0.0, math.pi / 2), t_eval=np.array([2.0]), cmd_timeout_s=1)
+    np.testing.assert_allclose(pose, [[-1.0, 0.0, math.pi / 2]], atol=1e-12)
+
+
+def test_nothing_moves_before_the_first_command_or_after_the_timeout():
+    t = np.array([1.0, 1.1])
+    tw = np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    pose = integrate_twist(
+        t, tw, (0.0, 0.0, 0.0), t_eval=np.array([0.5, 1.05, 5.0]), cmd_timeout_s=0.2
+    )
+    np.testing.assert_allclose(pose[:, 0], [0.0, 0.05, 0.1 + 0.2], atol=1e-12)
+
+
+def test_tracking_error_in_commanded_body_axes_and_wrapped_heading():
+    cmd = np.array([[0.0, 0.0, math.pi / 2], [0.0, 0.0, math.pi - 0.01]])
+    meas = np.array([[0.0, 0.1, math.pi / 2], [0.0, 0.0, -math.pi + 0.01]])
+    e = tracking_error(meas, cmd)
+    assert e["along_m"][0] == pytest.approx(0.1) and e["cross_m"][0] == pytest.approx(0.0)
+    assert e["heading_rad"][1] == pytest.approx(0.02)
+    assert wrap_angle(np.array([-math.pi]))[0] == pytest.approx(math.pi)
+
+
+def test_internal_forces_have_zero_net_wrench_and_pure_net_forces_have_none():
+    rng = np.random.default_rng(7)
+    k, n = 20, 5
+    ang = rng.uniform(-np.pi, np.pi, (k, n))
+    h = np.stack((np.cos(ang), np.sin(ang)), axis=-1)
+    nrm = np.stack((-np.sin(ang), np.cos(ang)), axis=-1)
+    p = rng.uniform(-1.5, 1.5, (k, n, 2))
+    lr, ll = rng.normal(0, 1000, (k, n)), rng.normal(0, 1000, (k, n))
+    f_int = internal_forces(h, nrm, p, lr, ll)
+    g = ground_force_matrix(p)
+    np.testing.assert_allclose(np.einsum("kij,kj->ki", g, f_int.reshape(k, 2 * n)), 0, atol=1e-8)
+    # forces in the row space of G (what a net wrench needs, minimum norm) are not internal
+    c = rng.normal(0, 100, (k, 3))
+    f_net = np.einsum("kji,kj->ki", g, c).reshape(k, n, 2)
+    lr_net = np.einsum("kni,kni->kn", f_net, h)
+    ll_net = np.einsum("kni,kni->kn", f_net, nrm)
+    np.testing.assert_allclose(internal_forces(h, nrm, p, lr_net, ll_net), 0, atol=1e-8)
+
+
+def test_slip_interval_at_the_last_sample_is_closed_there():
+    t = np.array([0.0, 0.1, 0.2, 0.3])
+    u = np.array([[0.5], [1.0], [0.9], [1.1]])
+    got = slip_intervals(t, u)
+    assert [(s["start_s"], s["end_s"]) for s in got] == [(0.1, 0.1), (0.3, 0.3)]
+
+
+def test_topics_match_by_last_name_component_and_type():
+    recorded = {
+        "/robot/joint_states": "sensor_msgs/msg/JointState",
+        "/odom": "nav_msgs/msg/Odometry",
+        "/robot/odom": "nav_msgs/msg/Odometry",
+        "/cmd_vel": "geometry_msgs/msg/TwistStamped",
+        "/traction": "std_msgs/msg/String",  # wrong type: not the plant's traction
+    }
+    got = match_topics(recorded)
+    assert got == {"joint_states": "/robot/joint_states", "odom": "/odom", "cmd_vel": "/cmd_vel"}
