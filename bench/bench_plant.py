@@ -181,7 +181,9 @@ def _scenario():
         return twist_body, 40.0, "scripted"
 
 
-def measure_fast_rtf(executor_kind: str = "single", lockstep: bool = False) -> dict:
+def measure_fast_rtf(
+    executor_kind: str = "single", lockstep: bool = False, deadline_s: float = 600.0
+) -> dict:
     """Real-time factor of the whole manoeuvre at real_time_factor 0 in one process."""
     import rclpy
     from geometry_msgs.msg import Twist
@@ -205,7 +207,7 @@ def measure_fast_rtf(executor_kind: str = "single", lockstep: bool = False) -> d
         executor = EventsExecutor(context=ctx)
     else:
         executor = SingleThreadedExecutor(context=ctx)
-    ns = f"/bench_fast_{os.getpid()}"
+    ns = f"/bench_fast_{os.getpid()}_{time.monotonic_ns()}"
     sim_time = [Parameter("use_sim_time", value=True)]
     kinematics = KinematicsNode(context=ctx, namespace=ns, parameter_overrides=sim_time)
     driver = rclpy.create_node(
@@ -238,7 +240,7 @@ def measure_fast_rtf(executor_kind: str = "single", lockstep: bool = False) -> d
     executor.add_node(plant)
     wall0 = time.perf_counter()
     cpu0 = time.process_time()
-    deadline = wall0 + 600.0
+    deadline = wall0 + deadline_s
     try:
         while plant.sim_time_ns < duration_s * 1e9 and time.perf_counter() < deadline:
             executor.spin_once(timeout_sec=0.1)
@@ -263,6 +265,25 @@ def measure_fast_rtf(executor_kind: str = "single", lockstep: bool = False) -> d
     }
 
 
+def _fast_rtf_isolated(executor_kind: str, lockstep: bool, deadline_s: float = 600.0) -> dict:
+    """:func:`measure_fast_rtf` in a fresh interpreter (no DDS or executor state shared)."""
+    argv = [
+        sys.executable,
+        str(Path(__file__).resolve()),
+        "--one-fast-run",
+        executor_kind,
+        "lockstep" if lockstep else "free",
+        str(deadline_s),
+    ]
+    result = subprocess.run(
+        argv, capture_output=True, text=True, env=_ros_env(), cwd=REPO, timeout=deadline_s + 120.0
+    )
+    lines = [line for line in result.stdout.splitlines() if line.startswith("{")]
+    if result.returncode != 0 or not lines:
+        raise RuntimeError(f"fast run failed ({result.returncode}): {result.stderr[-2000:]}")
+    return json.loads(lines[-1])
+
+
 def bench_results(quick: bool = False) -> dict:
     """All plant benchmark numbers (medians over repeats); ``quick`` = shorter, fewer repeats."""
     repeats = 1 if quick else 3
@@ -278,7 +299,7 @@ def bench_results(quick: bool = False) -> dict:
     ):
         if quick and label != "single_threaded":
             continue
-        runs = [measure_fast_rtf(kind, lockstep) for _ in range(repeats)]
+        runs = [_fast_rtf_isolated(kind, lockstep) for _ in range(repeats)]
         results[f"fast_rtf_{label}_median"] = statistics.median(r["rtf"] for r in runs)
         results[f"fast_rtf_{label}_runs"] = [round(r["rtf"], 2) for r in runs]
         # sim seconds per CPU second of this process: what the wall-clock factor would be with
@@ -296,7 +317,17 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="shorter runs, one repeat")
     parser.add_argument("--json", action="store_true", help="print JSON")
+    parser.add_argument(
+        "--one-fast-run",
+        nargs=3,
+        metavar=("EXECUTOR", "MODE", "DEADLINE_S"),
+        help=argparse.SUPPRESS,
+    )
     args = parser.parse_args(argv)
+    if args.one_fast_run:
+        kind, mode, deadline_s = args.one_fast_run
+        print(json.dumps(measure_fast_rtf(kind, mode == "lockstep", float(deadline_s))))
+        return 0
     results = bench_results(quick=args.quick)
     if args.json:
         print(json.dumps(results, indent=2))

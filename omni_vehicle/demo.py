@@ -163,13 +163,13 @@ def run_demo(
     """
     import rclpy
     from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
     from omni_vehicle.nodes.kinematics import KinematicsNode
     from omni_vehicle.nodes.maneuver import ManeuverNode
     from omni_vehicle.nodes.plant import PlantNode
     from omni_vehicle.nodes.recorder import RecorderNode
+    from omni_vehicle.ros.runner import make_executor
     from omni_vehicle.scenario import Scenario
 
     scenario = scenario if scenario is not None else Scenario.default()
@@ -183,7 +183,9 @@ def run_demo(
 
     ctx = Context()
     rclpy.init(args=["omni-vehicle demo", *(ros_args or [])], context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
+    # rclpy's EventsExecutor fails on this graph (SystemError in spin_once), so the demo uses
+    # the classic executor.
+    ex = make_executor(ctx, "single")
     nodes = []
     t0 = time.monotonic()
     try:
@@ -213,7 +215,7 @@ def run_demo(
         bar = _Progress(scenario.duration_s, progress)
         budget_s = timeout_factor * (scenario.duration_s + 5.0)
         while not maneuver.is_done:
-            ex.spin_once(timeout_sec=0.05)
+            ex.spin_until_future_complete(maneuver.done, timeout_sec=0.1)
             wall = time.monotonic() - t0
             bar.update(maneuver.scenario_time_s, wall)
             if wall > budget_s:

@@ -5,6 +5,10 @@
 - :mod:`omni_vehicle.benchmarks.system`: the load run (three 1 kHz cmd_vel floods against plant,
   kinematics and recorder processes: plant overruns, recorder loss, latency under load;
   ``load_results``) and the as-fast-as-possible real-time factor of the node suite on the
-  paper's manoeuvre (``realtime_factor_results``). The plant's CPU share at real time is
-  measured by ``bench/bench_plant.py`` (``measure_cpu_share``).
+  paper's manoeuvre (``realtime_factor_results``).
+- :mod:`omni_vehicle.benchmarks.recorder`: recorder throughput and loss at 1 kHz (the recorder's
+  own benchmark).
+
+The plant's CPU share at real time is measured by ``bench/bench_plant.py``
+(``measure_cpu_share``), not repeated here.
 """

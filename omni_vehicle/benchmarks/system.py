@@ -3,7 +3,9 @@
 Load run (:func:`run_load`, numbers from :func:`load_results`): plant (real time, wall clock),
 kinematics and recorder each in their own process; three *flood* processes (``python -m
 omni_vehicle.benchmarks.system flood ...``, :func:`flood`) publish ``cmd_vel`` at 1 kHz each with
-QoS reliable, keep-last 1000 (the recorder's ``qos_depth`` is 1000 too), after both subscribers
+QoS reliable, keep-last 10000 (the recorder's default ``qos_depth`` is 10000 too: a reliable
+keep-last writer overwrites unacknowledged samples once its history is full, so the history
+must cover the longest stall of a CPU-starved subscriber, here 10 s), after both subscribers
 (recorder and kinematics) have matched, and wait for every message to be acknowledged before
 they exit. Each command is numbered (``linear.z`` = index, ``angular.x`` = flood id; both
 ignored by the planar kinematics), so the recorder's loss is exact: messages published minus
@@ -16,7 +18,8 @@ up to one kinematics period). Plant overruns come from its ``/diagnostics`` vehi
 
 Real-time factor (:func:`realtime_factor_results`): the one-process demo (kinematics, plant in
 lockstep as fast as possible, recorder, manoeuvre) on the paper's full manoeuvre; sim time over
-wall time of the run (start-up and report excluded).
+wall time of the run (report excluded). :func:`system_results` gives both to
+``omni-vehicle bench``.
 
 The plant's CPU share at real time is ``bench/bench_plant.py``'s ``measure_cpu_share`` (not
 repeated here). ``python -m omni_vehicle.benchmarks.system [load|rtf|all] [--json]``.
@@ -47,18 +50,22 @@ from omni_vehicle.benchmarks.latency import (
 
 #: Topics the load run records.
 LOAD_TOPICS = ("cmd_vel", "pod_setpoints", "joint_states", "odom")
-#: QoS depth of the floods' publishers and of the recorder's subscriptions.
-FLOOD_DEPTH = 1000
+#: QoS depth of the floods' publishers and of the recorder's subscriptions (10 s at 1 kHz).
+FLOOD_DEPTH = 10000
+#: The plant's publish_rate_hz in the load run (its default): periods per second of sim time.
+PLANT_RATE_HZ = 100.0
 
 
 # --------------------------------------------------------------------------------------------
 # The flood publisher (run as its own process)
 # --------------------------------------------------------------------------------------------
 def flood(namespace: str, flood_id: int, rate_hz: float, duration_s: float, switch_s: float,
-          expect_subscribers: int, wait_s: float = 120.0) -> dict:
+          expect_subscribers: int, go_file: str = "", wait_s: float = 120.0) -> dict:
     """Publish numbered ``cmd_vel`` at ``rate_hz`` for ``duration_s``; return what was sent.
 
-    Waits (up to ``wait_s``) for ``expect_subscribers`` matched subscriptions first, publishes
+    Waits (up to ``wait_s``) for ``expect_subscribers`` matched subscriptions, prints
+    ``FLOOD_READY``, then waits for ``go_file`` to exist (the orchestrator creates it once every
+    flood is ready, so that all of them publish at the same time; '' = no wait), publishes
     from a 1 ms steady timer that catches up by the wall clock (the average rate is exact even
     when the timer is late), then waits for every message to be acknowledged.
 
@@ -94,6 +101,12 @@ def flood(namespace: str, flood_id: int, rate_hz: float, duration_s: float, swit
                                    f"{expect_subscribers} subscribers matched in {wait_s} s")
                 return result
             ex.spin_once(timeout_sec=0.05)
+        print("FLOOD_READY", flush=True)
+        while go_file and not os.path.exists(go_file):
+            if time.monotonic() > end:
+                result["error"] = f"no go signal ({go_file}) within {wait_s} s"
+                return result
+            ex.spin_once(timeout_sec=0.005)
         msg = Twist()
         msg.angular.x = float(flood_id)
         t0 = time.monotonic()
@@ -134,10 +147,11 @@ def _flood_main(argv: list[str]) -> int:
     p.add_argument("--duration-s", type=float, default=10.0)
     p.add_argument("--switch-s", type=float, default=0.2)
     p.add_argument("--expect-subscribers", type=int, default=2)
+    p.add_argument("--go-file", default="")
     a = p.parse_args(argv)
     try:
         result = flood(a.namespace, a.id, a.rate_hz, a.duration_s, a.switch_s,
-                       a.expect_subscribers)
+                       a.expect_subscribers, a.go_file)
     except KeyboardInterrupt:
         return 130
     print("FLOOD_RESULT " + json.dumps(result), flush=True)
@@ -232,7 +246,8 @@ def run_load(out_dir: Path, duration_s: float = 10.0, n_floods: int = 3,
     logs: dict = {}
     try:
         with Processes(out_dir, env) as procs:
-            procs.start("plant", node_command("plant", ns, real_time_factor=1.0))
+            procs.start("plant", node_command("plant", ns, real_time_factor=1.0,
+                                              publish_rate_hz=PLANT_RATE_HZ))
             procs.start("kinematics", node_command("kinematics", ns, **FAST_KINEMATICS))
             procs.start("recorder", node_command(
                 "recorder", ns, output=bag_dir, topics=list(LOAD_TOPICS),
@@ -242,12 +257,17 @@ def run_load(out_dir: Path, duration_s: float = 10.0, n_floods: int = 3,
                 f"recording {ns}/{t} " in procs.output("recorder") for t in LOAD_TOPICS[1:]),
                 startup_timeout_s, "plant, kinematics and recorder to be up", procs, suite)
             flood_names = [f"flood{i}" for i in range(n_floods)]
+            go_file = out_dir / "go"
             for i, name in enumerate(flood_names):
                 procs.start(name, [
                     sys.executable, "-m", "omni_vehicle.benchmarks.system", "flood",
                     "--namespace", ns, "--id", str(i), "--rate-hz", str(rate_hz),
                     "--duration-s", str(duration_s), "--switch-s", str(switch_s),
-                    "--expect-subscribers", "2"])
+                    "--expect-subscribers", "2", "--go-file", str(go_file)])
+            _wait(ex, lambda: all("FLOOD_READY" in procs.output(n) for n in flood_names),
+                  startup_timeout_s, "every flood to match both subscribers", procs,
+                  suite + tuple(flood_names))
+            go_file.touch()  # all floods start within a few ms of each other
             _wait(ex, lambda: all(procs.procs[n].poll() is not None for n in flood_names),
                   startup_timeout_s + duration_s + 30.0, "the floods to finish", procs, suite)
             # The recorder has every acknowledged message; a last spin lets the probe settle.
@@ -336,7 +356,8 @@ def load_results(duration_s: float = 10.0, n_floods: int = 3, rate_hz: float = 1
     before = [v for t, v in run.plant_status if t <= start] or [run.plant_status[0][1]]
     after = [v for t, v in run.plant_status if t >= end] or [run.plant_status[-1][1]]
     first, last = before[-1], after[0]
-    periods = (_status_number(last, "sim_time_s") - _status_number(first, "sim_time_s")) * 100.0
+    periods = (_status_number(last, "sim_time_s") - _status_number(first, "sim_time_s"))
+    periods *= PLANT_RATE_HZ
     overruns = _status_number(last, "step_overruns") - _status_number(first, "step_overruns")
     latencies = load_latencies(run)
     return {
@@ -379,6 +400,24 @@ def realtime_factor_results(scenario=None) -> dict:
         "sim_time_s": round(result.sim_time_s, 3),
         "wall_time_s": round(result.wall_time_s, 3),
         "suite_real_time_factor": round(result.sim_time_s / max(result.wall_time_s, 1e-9), 2),
+    }
+
+
+def system_results(quick: bool = False) -> dict:
+    """Both system numbers for ``omni-vehicle bench``: real-time factor and the flood.
+
+    ``quick``: the first 10 s of the manoeuvre and a 3 s flood instead of the whole manoeuvre
+    and 10 s.
+    """
+    scenario = None
+    if quick:
+        from omni_vehicle.demo import truncate_scenario
+        from omni_vehicle.scenario import Scenario
+
+        scenario = truncate_scenario(Scenario.default(), 10.0)
+    return {
+        "realtime_factor": realtime_factor_results(scenario),
+        "load": load_results(duration_s=3.0 if quick else 10.0),
     }
 
 

@@ -715,21 +715,19 @@ class PlantNode(Node):
             msg=self._joint_msg,
         )
         self._joint_pub.publish(self._joint_msg)
-        if self._odom_pub.get_subscription_count():
-            self._odom_msg = odometry_msg(
-                stamp,
-                self._config.odom_frame_id,
-                self._config.base_frame_id,
-                state.pose_world,
-                u[0:3],
-                msg=self._odom_msg,
-            )
-            self._odom_pub.publish(self._odom_msg)
+        self._odom_msg = odometry_msg(
+            stamp,
+            self._config.odom_frame_id,
+            self._config.base_frame_id,
+            state.pose_world,
+            u[0:3],
+            msg=self._odom_msg,
+        )
+        self._odom_pub.publish(self._odom_msg)
         if out is not None:
             table = np.stack([getattr(out, f) for f in TRACTION_FIELDS], axis=1)
-            if self._traction_pub.get_subscription_count():
-                self._traction_msg = traction_msg(table, msg=self._traction_msg)
-                self._traction_pub.publish(self._traction_msg)
+            self._traction_msg = traction_msg(table, msg=self._traction_msg)
+            self._traction_pub.publish(self._traction_msg)
             if self._worst is None:
                 self._worst = table.copy()
             else:

@@ -14,7 +14,9 @@ classic executor. Nodes do not depend on the choice (no guard conditions, no exe
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
 from collections.abc import Callable
 
 from omni_vehicle.ros.params import ConfigError
@@ -48,7 +50,12 @@ def make_executor(context=None, kind: str | None = None):
 
 
 def run_node(factory: Callable[[], object], args: list[str] | None = None) -> int:
-    """Run the node built by ``factory()`` until shutdown; return the exit status.
+    """Run the node built by ``factory()`` until SIGINT/SIGTERM; return the exit status.
+
+    rclpy's own signal handler shuts the context down under a running callback (a busy plant
+    is always in one), which then fails on its next publish and is logged as FATAL. Here the
+    signal only sets a flag; the spin loop sees it within 0.1 s, after the current callback,
+    and the node is destroyed and the context shut down from the main loop: exit status 0.
 
     Parameters
     ----------
@@ -59,35 +66,41 @@ def run_node(factory: Callable[[], object], args: list[str] | None = None) -> in
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=args)
+    stop = threading.Event()
+
+    def on_signal(signum, frame):  # runs in the main thread, between two bytecodes
+        stop.set()
+
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        node = factory()
-    except ConfigError as exc:
-        print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
-        rclpy.try_shutdown()
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        rclpy.try_shutdown()
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        try:
+            node = factory()
+        except ConfigError as exc:
+            print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
+            return 2
+        try:
+            executor = make_executor(context=node.context)
+        except ValueError as exc:
+            print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
+            node.destroy_node()
+            return 2
+        try:
+            executor.add_node(node)
+            # spin_once in a loop rather than spin(): rclpy 7.1.6's EventsExecutor.spin() does
+            # not run timers, and the loop checks the stop flag.
+            while not stop.is_set() and rclpy.ok(context=node.context):
+                executor.spin_once(timeout_sec=0.1)
+        except ExternalShutdownException:
+            pass
+        finally:
+            executor.remove_node(node)
+            node.destroy_node()
+            executor.shutdown()
         return 0
-    try:
-        executor = make_executor()
-    except ValueError as exc:
-        print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
-        node.destroy_node()
-        rclpy.try_shutdown()
-        return 2
-    try:
-        executor.add_node(node)
-        # spin_once in a loop rather than spin(): rclpy 7.1.6's EventsExecutor.spin() does
-        # not run timers; spin_once does, and raises ExternalShutdownException on shutdown.
-        while rclpy.ok(context=node.context):
-            executor.spin_once(timeout_sec=0.5)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
     finally:
-        executor.remove_node(node)
-        node.destroy_node()
-        executor.shutdown()
         rclpy.try_shutdown()
-    return 0
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)

@@ -184,7 +184,7 @@ def test_limit_scaling_keeps_direction_and_respects_every_limit(ros_context, exe
 
 
 def test_timeout_ramps_setpoints_to_zero_within_accel_limits(ros_context, executor):
-    node = _kinematics(ros_context, executor, cmd_vel_timeout_s=0.2, max_linear_accel_mps2=2.0)
+    node = _kinematics(ros_context, executor, cmd_vel_timeout_s=0.3, max_linear_accel_mps2=2.0)
     probe = Probe(ros_context, executor)
     command = (0.0, 0.4, 0.0)
     spin_until(
@@ -193,18 +193,19 @@ def test_timeout_ramps_setpoints_to_zero_within_accel_limits(ros_context, execut
         10.0,
         "the command followed",
     )
-    start = len(probe.limited)
     spin_until(
         executor,
         _follows(probe, node.vehicle, (0.0, 0.0, 0.0), atol=0.0),
         10.0,
         "zero setpoints after the timeout",
     )
-    speeds = [np.linalg.norm(twist_to_array(m)) for m in probe.limited[start - 1 :]]
-    assert speeds[-1] == 0.0
-    assert np.all(np.diff(speeds) <= 1e-12), "the ramp to zero never speeds up"
-    assert np.all(np.abs(np.diff(speeds)) <= 2.0 / node.config.rate_hz + 1e-12)
-    assert len(speeds) >= 0.4 / (2.0 / node.config.rate_hz), "ramped, not dropped"
+    speeds = np.array([np.linalg.norm(twist_to_array(m)) for m in probe.limited])
+    last_full = int(np.flatnonzero(np.isclose(speeds, 0.4, atol=1e-12))[-1])
+    ramp = speeds[last_full:]
+    assert ramp[-1] == 0.0
+    assert np.all(np.diff(ramp) <= 1e-12), "the ramp to zero never speeds up"
+    assert np.all(np.abs(np.diff(ramp)) <= 2.0 / node.config.rate_hz + 1e-12)
+    assert np.count_nonzero(ramp > 0.0) >= 19, "ramped over ~0.2 s, not dropped"
 
 
 def test_nan_command_is_ignored_and_the_previous_one_kept(ros_context, executor):

@@ -1,22 +1,28 @@
 """Replay node: recorded timing at ``rate``, /clock from bag time, QoS, filters, bad bags.
 
-Timing tolerance: each message arrives within 40 ms of its scheduled wall time
-(bag offset / rate); the playback timer ticks every 1 ms, the rest is executor and DDS latency
-on a loaded 2-core machine (typical errors are 1-3 ms; bench numbers in the final report).
+Wall-time tolerance: no message is ever early (it goes out at the first 1 ms tick at which its
+scheduled wall time, bag offset / rate, has come), the median lateness is below 10 ms and the
+largest below 0.5 s. Typical lateness is 1-5 ms (tick period, executor and DDS latency); the
+largest only bounds a process descheduled on a loaded 2-core machine (measured: 172 ms once at
+load 5; 40 ms bounds flaked there), since nothing on a shared machine bounds that tighter.
+Following sim time the replay is exact: a message goes out at the first /clock at which it is
+due (tested /clock step by step).
 """
 
 from __future__ import annotations
 
+import os
 import statistics
 import subprocess
 import sys
 import time
 
 import pytest
-from harness import spin_until
+from harness import spin_for, spin_until
 
 pytest.importorskip("rclpy")
 
+from builtin_interfaces.msg import Time as TimeMsg  # noqa: E402
 from geometry_msgs.msg import Twist  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile  # noqa: E402
@@ -28,7 +34,12 @@ from omni_vehicle.bag import BagWriter, qos_profile  # noqa: E402
 from omni_vehicle.nodes.replay import ReplayNode  # noqa: E402
 
 T0 = 1_700_000_000_000_000_000
-TOLERANCE_S = 0.040
+# /clock is remapped to a name of this process's own: other sessions' simulations on the same
+# host and domain publish /clock too (seen: a lockstep plant's 6.84 s reaching the probe).
+CLOCK_TOPIC = f"/replay_test_clock_{os.getpid()}"
+CLOCK_REMAP = ["--ros-args", "-r", f"/clock:={CLOCK_TOPIC}"]
+MEDIAN_LATENESS_S = 0.010
+MAX_LATENESS_S = 0.5
 
 
 def make_bag(bag_dir, n=11, step_s=0.1):
@@ -50,10 +61,10 @@ def make_bag(bag_dir, n=11, step_s=0.1):
     return bag_dir
 
 
-def start_replay(executor, ros_context, bag_dir, **params):
+def start_replay(executor, ros_context, bag_dir, cli_args=None, **params):
     overrides = [Parameter("bag", value=str(bag_dir))] + [
         Parameter(k, value=v) for k, v in params.items()]
-    node = ReplayNode(context=ros_context, parameter_overrides=overrides)
+    node = ReplayNode(context=ros_context, cli_args=cli_args, parameter_overrides=overrides)
     return node
 
 
@@ -82,10 +93,12 @@ def test_replay_follows_bag_timing_at_rate(executor, ros_context, tmp_path, rate
     assert [x for _, x in arrivals] == [float(i) for i in range(11)]
     assert latched == ["latched"]
     start = replay.playback_start_ns * 1e-9
-    errors = [abs((t - start) - i * 0.1 / rate) for i, (t, _) in enumerate(arrivals)]
-    print(f"rate {rate}: median timing error {statistics.median(errors) * 1e3:.2f} ms, "
-          f"max {max(errors) * 1e3:.2f} ms")
-    assert max(errors) < TOLERANCE_S
+    lateness = [(t - start) - i * 0.1 / rate for i, (t, _) in enumerate(arrivals)]
+    print(f"rate {rate}: median lateness {statistics.median(lateness) * 1e3:.2f} ms, "
+          f"max {max(lateness) * 1e3:.2f} ms")
+    assert min(lateness) >= -1e-6, lateness  # never early (1 us: float rounding of the times)
+    assert statistics.median(lateness) < MEDIAN_LATENESS_S, lateness
+    assert max(lateness) < MAX_LATENESS_S, lateness
 
 
 def test_replay_publishes_clock_offset_filter_and_loop(executor, ros_context, tmp_path):
@@ -96,11 +109,12 @@ def test_replay_publishes_clock_offset_filter_and_loop(executor, ros_context, tm
     clocks: list[int] = []
     got: list[float] = []
     probe.create_subscription(
-        Clock, "/clock", lambda m: clocks.append(m.clock.sec * 10**9 + m.clock.nanosec), 100)
+        Clock, CLOCK_TOPIC, lambda m: clocks.append(m.clock.sec * 10**9 + m.clock.nanosec), 100)
     probe.create_subscription(Twist, "/replay_cmd", lambda m: got.append(m.linear.x), 100)
     executor.add_node(probe)
-    replay = start_replay(executor, ros_context, bag_dir, publish_clock=True, loop=True,
-                          start_offset_s=0.05, topics=["/replay_cmd"])
+    replay = start_replay(executor, ros_context, bag_dir, cli_args=CLOCK_REMAP,
+                          publish_clock=True, loop=True, start_offset_s=0.05,
+                          topics=["/replay_cmd"])
     pub = replay.topic_publishers["/replay_cmd"]
     spin_until(executor, lambda: pub.get_subscription_count() >= 1
                and replay._clock_pub.get_subscription_count() >= 1, 10.0, "probe to match")
@@ -147,3 +161,51 @@ def test_replay_remaps_like_any_node(executor, ros_context, tmp_path):
     executor.add_node(replay)
     spin_until(executor, lambda: len(got) == 3, 10.0, "three messages on the remapped topic")
     assert got == [0.0, 1.0, 2.0]
+
+
+def test_replay_follows_sim_time_from_the_first_clock_at_rate(executor, ros_context, tmp_path):
+    """use_sim_time without publish_clock: paced by /clock, playback time 0 = first clock > 0."""
+    import rclpy
+
+    bag_dir = make_bag(tmp_path / "bag", n=6, step_s=0.1)
+    source = rclpy.create_node("sim_clock_source", context=ros_context)
+    clock_pub = source.create_publisher(Clock, CLOCK_TOPIC, 10)
+    got: list[float] = []
+    source.create_subscription(Twist, "/replay_cmd", lambda m: got.append(m.linear.x), 100)
+    replay = ReplayNode(context=ros_context, cli_args=CLOCK_REMAP,
+                        parameter_overrides=[Parameter("bag", value=str(bag_dir)),
+                                             Parameter("topics", value=["/replay_cmd"]),
+                                             Parameter("use_sim_time", value=True),
+                                             Parameter("rate", value=2.0)])
+    assert replay.config.follow_sim_time and replay._clock_pub is None
+    pub = replay.topic_publishers["/replay_cmd"]
+    executor.add_node(source)
+    spin_until(executor, lambda: pub.get_subscription_count() >= 1
+               and clock_pub.get_subscription_count() >= 1, 10.0, "replay and probe to match")
+    executor.add_node(replay)
+    spin_for(executor, 0.2)  # wall time passes, the graph clock does not: nothing is played
+    assert replay.published == 0 and replay.playback_start_ns is None
+
+    start_ns = 5_000_000_000  # the first /clock: playback time 0
+    for step in range(31):  # 5.00 s .. 5.30 s of sim time in 10 ms steps
+        now_ns = start_ns + step * 10_000_000
+        clock_pub.publish(Clock(clock=TimeMsg(sec=now_ns // 10**9, nanosec=now_ns % 10**9)))
+        # message i (bag offset i * 0.1 s) is due at sim time start + i * 0.1 s / rate
+        due = sum(1 for i in range(6) if i * 50_000_000 <= now_ns - start_ns)
+        spin_until(executor, lambda due=due: replay.published == due, 10.0,
+                   f"{due} messages played at sim time {now_ns * 1e-9:.2f} s")
+    assert replay.playback_start_ns == start_ns
+    assert replay.finished.done()
+    spin_until(executor, lambda: len(got) == 6, 5.0, "the probe to receive all messages")
+    assert got == [float(i) for i in range(6)]
+
+
+def test_replay_with_publish_clock_keeps_wall_pacing_under_use_sim_time(ros_context, tmp_path):
+    bag_dir = make_bag(tmp_path / "bag", n=2)
+    replay = ReplayNode(context=ros_context, parameter_overrides=[
+        Parameter("bag", value=str(bag_dir)), Parameter("use_sim_time", value=True),
+        Parameter("publish_clock", value=True)])
+    try:
+        assert not replay.config.follow_sim_time and replay._clock_pub is not None
+    finally:
+        replay.destroy_node()

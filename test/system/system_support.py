@@ -150,7 +150,3 @@ def odom_speed(msg) -> float:
     t = msg.twist.twist
     return math.hypot(t.linear.x, t.linear.y) + abs(t.angular.z)
 
-
-def diagnostic_statuses(array_msgs, name: str) -> list:
-    """Every DiagnosticStatus called ``name`` in a list of DiagnosticArray messages."""
-    return [s for a in array_msgs for s in a.status if s.name == name]

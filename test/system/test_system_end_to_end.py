@@ -19,11 +19,14 @@ import json
 import subprocess
 
 import numpy as np
+import pytest
 from harness import REPO, cli_command
 from system_support import SUITE_TOPICS, Probe, Suite, node_command, write_short_scenario
 
 from omni_vehicle.bag import BagReader
 from omni_vehicle.ros.conversions import odometry_to_arrays
+
+pytestmark = pytest.mark.slow  # several node processes each
 
 NS = "/sys_e2e"
 

@@ -13,12 +13,15 @@ import signal
 import subprocess
 
 import numpy as np
+import pytest
 from geometry_msgs.msg import Twist
 from harness import REPO, cli_command
 from nav_msgs.msg import Odometry
 from system_support import Probe, Suite, node_command, odom_speed
 
 from omni_vehicle.bag import BagError, BagReader
+
+pytestmark = pytest.mark.slow  # several node processes each
 
 #: Forward at 0.2 m/s: small enough for the default acceleration limits to reach in 0.2 s.
 FORWARD = 0.2

@@ -2,7 +2,8 @@
 
 The run is :func:`omni_vehicle.benchmarks.system.run_load` (the benchmark's own code path,
 shorter here): plant in real time, kinematics and recorder in their own processes, three flood
-processes publishing numbered commands with QoS reliable, keep-last 1000, once both subscribers
+processes publishing numbered commands with QoS reliable, keep-last 10000 (10 s of history, so
+a starved recorder is not overtaken by the writer's own history), once both subscribers
 have matched, and waiting for every message to be acknowledged. Only counts are asserted:
 
 - the recorder loses nothing: every (flood, index) pair published is in the bag, exactly once;
@@ -15,7 +16,11 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from omni_vehicle.benchmarks.system import run_load
+
+pytestmark = pytest.mark.slow  # several node processes each
 
 FLOOD_S = 4.0
 
