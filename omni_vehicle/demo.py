@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from datetime import datetime
@@ -94,13 +95,25 @@ def _spin_until_recording(ex, recorder, nodes, deadline_s: float) -> None:
     pubs = [p for n in nodes for p in n.publishers if p.topic_name in wanted]
     end = time.monotonic() + deadline_s
     while time.monotonic() < end:
-        recorder.discover()
         if {p.topic_name for p in pubs} <= set(recorder.recorded_topics) and all(
             p.get_subscription_count() > 0 for p in pubs
         ):
             return
         ex.spin_once(timeout_sec=0.01)
     raise RuntimeError("the recorder did not subscribe to every demo topic in time")
+
+
+def _drain(rec_ex, recorder, quiet_s: float = 0.3, limit_s: float = 5.0) -> None:
+    """Wait until the recorder has received nothing new for ``quiet_s`` (at most ``limit_s``)."""
+    end = time.monotonic() + limit_s
+    last, last_change = -1, time.monotonic()
+    while time.monotonic() < end:
+        count = recorder.writer.message_count
+        if count != last:
+            last, last_change = count, time.monotonic()
+        elif time.monotonic() - last_change > quiet_s:
+            return
+        time.sleep(0.02)  # the recorder's own thread does the work; this only polls a counter
 
 
 class _Progress:
@@ -137,6 +150,7 @@ def run_demo(
     progress: bool = False,
     ros_args: list[str] | None = None,
     timeout_factor: float = 20.0,
+    executor_kind: str = "events",
 ) -> DemoResult:
     """Run the node suite on ``scenario`` in one executor; write a bag and the report.
 
@@ -163,6 +177,7 @@ def run_demo(
     """
     import rclpy
     from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
     from omni_vehicle.nodes.kinematics import KinematicsNode
@@ -183,9 +198,18 @@ def run_demo(
 
     ctx = Context()
     rclpy.init(args=["omni-vehicle demo", *(ros_args or [])], context=ctx)
-    # rclpy's EventsExecutor fails on this graph (SystemError in spin_once), so the demo uses
-    # the classic executor.
-    ex = make_executor(ctx, "single")
+    # The vehicle loop (plant, kinematics, maneuver) runs on the fast executor in this thread.
+    # The recorder's raw subscriptions need the classic executor, on a thread of its own; it
+    # only listens, so it cannot change the lockstep sequence of the loop.
+    ex = make_executor(ctx, executor_kind)
+    rec_ex = SingleThreadedExecutor(context=ctx)
+    stop_recording = threading.Event()
+
+    def spin_recorder() -> None:
+        while not stop_recording.is_set() and ctx.ok():
+            rec_ex.spin_once(timeout_sec=0.05)
+
+    rec_thread = threading.Thread(target=spin_recorder, name="demo-recorder", daemon=True)
     nodes = []
     t0 = time.monotonic()
     try:
@@ -208,7 +232,9 @@ def run_demo(
             use_sim_time=True, output=str(bag_dir), topics=RECORDED_TOPICS,
         ))
         nodes.append(recorder)
-        for node in (recorder, kinematics, maneuver):
+        rec_ex.add_node(recorder)
+        rec_thread.start()
+        for node in (kinematics, maneuver):
             ex.add_node(node)
         _spin_until_recording(ex, recorder, nodes, deadline_s=30.0)
         ex.add_node(plant)
@@ -229,9 +255,17 @@ def run_demo(
         sim_time_s = maneuver.get_clock().now().nanoseconds * 1e-9
     finally:
         for node in nodes:
-            ex.remove_node(node)
+            if node is not recorder:
+                ex.remove_node(node)
+        if rec_thread.is_alive():
+            # Let the recorder take what is still queued before it closes the bag.
+            _drain(rec_ex, recorder)
+            stop_recording.set()
+            rec_thread.join(timeout=10.0)
+        for node in nodes:
             node.destroy_node()  # the recorder closes its bag here
         ex.shutdown(timeout_sec=1.0)
+        rec_ex.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown(context=ctx)
     wall_s = time.monotonic() - t0
     report_dir, summary = None, None

@@ -18,10 +18,19 @@ def test_truncate_scenario_keeps_the_first_seconds():
 
 
 def _trajectory(bag_dir):
-    from omni_vehicle.report import load_run
+    """(stamps ns, poses (K, 3)) of the recorded odometry, by header stamp (sim time)."""
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import deserialize_message
 
-    run = load_run(bag_dir)
-    return run.odom
+    from omni_vehicle.bag import BagReader
+
+    stamps, poses = [], []
+    for m in BagReader(bag_dir).messages(["/odom"]):
+        msg = deserialize_message(m.data, Odometry)
+        stamps.append(msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec)
+        p, q = msg.pose.pose.position, msg.pose.pose.orientation
+        poses.append((p.x, p.y, q.z, q.w))
+    return np.array(stamps), np.array(poses)
 
 
 def test_demo_runs_end_to_end_and_is_deterministic(tmp_path):
@@ -34,13 +43,14 @@ def test_demo_runs_end_to_end_and_is_deterministic(tmp_path):
     summary = json.loads((first.report_dir / "summary.json").read_text())
     assert summary["motors"] and summary["traction"]["min_traction_margin"] is not None
     # The vehicle moved the way the scenario says (+y first), within the tracking error.
-    a, b = _trajectory(first.bag_dir), _trajectory(second.bag_dir)
-    assert a.pose_world[-1, 1] > 0.3 and abs(a.pose_world[-1, 0]) < 0.05
-    # Lockstep: two runs give identical trajectories, sample by sample.
-    n = min(len(a.t_s), len(b.t_s))
-    assert n > 250
-    np.testing.assert_array_equal(a.t_s[:n], b.t_s[:n])
-    np.testing.assert_array_equal(a.pose_world[:n], b.pose_world[:n])
+    (stamps_a, poses_a), (stamps_b, poses_b) = _trajectory(first.bag_dir), _trajectory(
+        second.bag_dir)
+    assert poses_a[-1, 1] > 0.3 and abs(poses_a[-1, 0]) < 0.05
+    # Lockstep: two runs give identical trajectories, sample by sample at equal sim stamps.
+    assert len(stamps_a) > 250 and np.all(np.diff(stamps_a) > 0)
+    n = min(len(stamps_a), len(stamps_b))
+    np.testing.assert_array_equal(stamps_a[:n], stamps_b[:n])
+    np.testing.assert_array_equal(poses_a[:n], poses_b[:n])
 
 
 def test_demo_cli_refuses_an_existing_output(tmp_path):

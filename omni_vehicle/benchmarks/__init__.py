@@ -9,6 +9,6 @@
 - :mod:`omni_vehicle.benchmarks.recorder`: recorder throughput and loss at 1 kHz (the recorder's
   own benchmark).
 
-The plant's CPU share at real time is measured by ``bench/bench_plant.py``
+The plant's CPU share at real time is measured by ``omni_vehicle.benchmarks.plant``
 (``measure_cpu_share``), not repeated here.
 """

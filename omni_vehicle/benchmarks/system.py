@@ -21,7 +21,7 @@ lockstep as fast as possible, recorder, manoeuvre) on the paper's full manoeuvre
 wall time of the run (report excluded). :func:`system_results` gives both to
 ``omni-vehicle bench``.
 
-The plant's CPU share at real time is ``bench/bench_plant.py``'s ``measure_cpu_share`` (not
+The plant's CPU share at real time is ``omni_vehicle.benchmarks.plant``'s ``measure_cpu_share`` (not
 repeated here). ``python -m omni_vehicle.benchmarks.system [load|rtf|all] [--json]``.
 """
 

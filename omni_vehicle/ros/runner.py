@@ -73,9 +73,15 @@ def run_node(factory: Callable[[], object], args: list[str] | None = None) -> in
     def on_signal(signum, frame):  # runs in the main thread, between two bytecodes
         stop.set()
 
-    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = {}
     try:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous[sig] = signal.signal(sig, on_signal)
+        options = SignalHandlerOptions.NO
+    except ValueError:  # not the main thread: leave the signals to rclpy
+        options = SignalHandlerOptions.ALL
+    try:
+        rclpy.init(args=args, signal_handler_options=options)
         try:
             node = factory()
         except ConfigError as exc:
@@ -93,7 +99,7 @@ def run_node(factory: Callable[[], object], args: list[str] | None = None) -> in
             # not run timers, and the loop checks the stop flag.
             while not stop.is_set() and rclpy.ok(context=node.context):
                 executor.spin_once(timeout_sec=0.1)
-        except ExternalShutdownException:
+        except (ExternalShutdownException, KeyboardInterrupt):
             pass
         finally:
             executor.remove_node(node)

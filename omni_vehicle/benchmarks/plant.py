@@ -12,7 +12,8 @@ Two numbers (medians), for the README and ``omni-vehicle bench``:
    is missing); sim time / wall time. Target >= 20. Measured with rclpy's
    SingleThreadedExecutor (what the demo uses), its experimental EventsExecutor, and in lockstep.
 
-Run ``python bench/bench_plant.py [--quick]``; :func:`bench_results` returns the numbers.
+Run ``omni-vehicle bench --only plant`` (or ``python -m omni_vehicle.benchmarks.plant
+[--quick]``); :func:`bench_results` returns the numbers.
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ import sys
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
+#: Working directory of the benchmark's subprocesses (the checkout, or wherever it is installed).
+REPO = Path(__file__).resolve().parents[2]
 
 CPU_TARGET_PCT = 25.0
 RTF_TARGET = 20.0
@@ -269,7 +271,8 @@ def _fast_rtf_isolated(executor_kind: str, lockstep: bool, deadline_s: float = 6
     """:func:`measure_fast_rtf` in a fresh interpreter (no DDS or executor state shared)."""
     argv = [
         sys.executable,
-        str(Path(__file__).resolve()),
+        "-m",
+        "omni_vehicle.benchmarks.plant",
         "--one-fast-run",
         executor_kind,
         "lockstep" if lockstep else "free",
