@@ -18,17 +18,10 @@ from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
-#: Topics the demo records: everything the report reads, and the commands for replay.
-RECORDED_TOPICS = [
-    "cmd_vel",
-    "cmd_vel_limited",
-    "pod_setpoints",
-    "joint_states",
-    "odom",
-    "traction",
-    "/diagnostics",
-    "/clock",
-]
+from omni_vehicle.interfaces import SUITE_TOPICS
+
+#: Topics the demo records: the whole suite (what the report reads, and the commands).
+RECORDED_TOPICS = list(SUITE_TOPICS)
 
 
 @dataclass

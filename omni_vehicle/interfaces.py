@@ -48,3 +48,16 @@ def traction_status_name(i: int) -> str:
 
 
 VEHICLE_STATUS_NAME = "omni_vehicle/vehicle"
+
+#: Every topic of the node suite a run is recorded with (relative names resolve in the nodes'
+#: namespace): what the report reads, and the commands for replay.
+SUITE_TOPICS: tuple[str, ...] = (
+    "cmd_vel",
+    "cmd_vel_limited",
+    "pod_setpoints",
+    "joint_states",
+    "odom",
+    "traction",
+    "/diagnostics",
+    "/clock",
+)

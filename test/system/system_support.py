@@ -16,17 +16,10 @@ from pathlib import Path
 import yaml
 from harness import NodeProcess, cli_command, spin_until
 
+from omni_vehicle import interfaces
+
 #: Topics the end-to-end bag must hold (the demo's list: everything the report reads).
-SUITE_TOPICS = (
-    "cmd_vel",
-    "cmd_vel_limited",
-    "pod_setpoints",
-    "joint_states",
-    "odom",
-    "traction",
-    "/diagnostics",
-    "/clock",
-)
+SUITE_TOPICS = interfaces.SUITE_TOPICS
 
 
 def ros_args(namespace: str, **params) -> list[str]:
