@@ -21,6 +21,7 @@ import math
 import numpy as np
 
 from ._jit import ijit, jit
+from ._linalg import solve3
 from ._pack import (
     NPW,
     P_ALPHA,
@@ -83,7 +84,8 @@ C_KI_W = 10
 C_KAW = 11
 C_KPOS = 12
 C_LIMIT_TQ = 13
-C_HEAD = 14
+C_PROJ = 14  # 1: project the integrators onto the motion subspace (no internal torque)
+C_HEAD = 15
 # per-pod blocks after the head: block k occupies [C_HEAD + k N, C_HEAD + (k + 1) N)
 B_INT_S = 0  # steering integrator, N m
 B_INT_W = 1  # wheel integrator, N m
@@ -309,6 +311,54 @@ def _wrap(a):
 
 
 @ijit
+def _project_integrators(pp, ctrl, pw):
+    """Remove the internal (fighting) part of the PI integrators (compiled).
+
+    Joint torques tau act on the body twist through T^T tau, T = d(joint rates)/d(twist)
+    (corrected Eq. 6, the joint-rate rows of u = T zeta_dot). Torques in the null space of T^T
+    move nothing and only load the multipliers: the pods push against each other. The integrator
+    vector I (steer and wheel of every pod) is replaced by its orthogonal projection onto the
+    range of T, I <- T (T^T T)^-1 T^T I, which keeps all the integral action that moves the
+    vehicle and drops the part that only fights.
+    """
+    n = pp.shape[0]
+    base = C_HEAD
+    g00 = g01 = g02 = g11 = g12 = g22 = 0.0
+    b0 = b1 = b2 = 0.0
+    for i in range(n):
+        hx = pw[W_HX, i]
+        hy = pw[W_HY, i]
+        rw, lw = omega_coefficients(pp[i, P_SX], pp[i, P_SY], pp[i, P_D], hx, hy)
+        inv_d = pp[i, P_INVD]
+        inv_r = pp[i, P_INVR]
+        # beta_dot row and phi_dot row of T (joint_rates in geometry.py)
+        s0, s1, s2 = hy * inv_d, -hx * inv_d, -lw * inv_d
+        w0, w1, w2 = hx * inv_r, hy * inv_r, rw * inv_r
+        i_s = ctrl[base + B_INT_S * n + i]
+        i_w = ctrl[base + B_INT_W * n + i]
+        g00 += s0 * s0 + w0 * w0
+        g01 += s0 * s1 + w0 * w1
+        g02 += s0 * s2 + w0 * w2
+        g11 += s1 * s1 + w1 * w1
+        g12 += s1 * s2 + w1 * w2
+        g22 += s2 * s2 + w2 * w2
+        b0 += s0 * i_s + w0 * i_w
+        b1 += s1 * i_s + w1 * i_w
+        b2 += s2 * i_s + w2 * i_w
+    y0, y1, y2, ok = solve3(g00, g01, g02, g01, g11, g12, g02, g12, g22, b0, b1, b2)
+    if not ok:
+        return
+    for i in range(n):
+        hx = pw[W_HX, i]
+        hy = pw[W_HY, i]
+        rw, lw = omega_coefficients(pp[i, P_SX], pp[i, P_SY], pp[i, P_D], hx, hy)
+        inv_d = pp[i, P_INVD]
+        inv_r = pp[i, P_INVR]
+        ctrl[base + B_INT_S * n + i] = (hy * y0 - hx * y1 - lw * y2) * inv_d
+        ctrl[base + B_INT_W * n + i] = (hx * y0 + hy * y1 + rw * y2) * inv_r
+
+
+@ijit
 def _controller(pp, ctrl, pw, dt):
     """Torques held over the next step, into pw[W_TS], pw[W_TW] (joint rates in pw)."""
     n = pp.shape[0]
@@ -316,6 +366,8 @@ def _controller(pp, ctrl, pw, dt):
     limit_tq = ctrl[C_LIMIT_TQ] != 0.0
     has_bsp = ctrl[C_HAS_BSP] != 0.0
     base = C_HEAD
+    if not torque_mode and ctrl[C_PROJ] != 0.0:
+        _project_integrators(pp, ctrl, pw)
     for i in range(n):
         bd = pw[W_BD, i]
         pd = pw[W_PD, i]

@@ -49,6 +49,13 @@ class ControllerConfig:
         setpoint becomes beta_dot_sp + k (beta_sp - beta) (wrapped), correcting drift (>= 0).
     limit_torque_mode : bool
         Apply the motor limits (torque, power, speed) to commanded torques in torque mode too.
+    project_integrators : bool
+        Keep only the part of the PI integrators that moves the vehicle (their projection onto
+        the range of the joint-rate map T of corrected Eq. 6). False (default, the paper's
+        independent joint loops): integrators of an over-actuated vehicle (2N motors, 3 DOF)
+        keep internal torques that make the pods push against each other, also at rest. True:
+        a coordinated control law whose integral action never fights; the proportional parts
+        still do during transients.
     """
 
     steer_kp_Nms_per_rad: float = 1800.0
@@ -58,13 +65,14 @@ class ControllerConfig:
     anti_windup_per_s: float = 4.0
     steer_position_gain_per_s: float = 2.0
     limit_torque_mode: bool = True
+    project_integrators: bool = False
 
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
-            if f.name == "limit_torque_mode":
+            if f.name in ("limit_torque_mode", "project_integrators"):
                 if not isinstance(v, bool):
-                    raise ValueError(f"limit_torque_mode must be a bool, got {v!r}")
+                    raise ValueError(f"{f.name} must be a bool, got {v!r}")
                 continue
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise ValueError(f"{f.name} must be a finite number, got {v!r}")

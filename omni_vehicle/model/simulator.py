@@ -152,6 +152,7 @@ class _Base:
         c[..., stp.C_KAW] = controller.anti_windup_per_s
         c[..., stp.C_KPOS] = controller.steer_position_gain_per_s
         c[..., stp.C_LIMIT_TQ] = 1.0 if controller.limit_torque_mode else 0.0
+        c[..., stp.C_PROJ] = 1.0 if controller.project_integrators else 0.0
         self._c0 = c
         o_x, o_ctrl, o_u, o_out, persistent, *_, scratch = stp.buffer_layout(n)
         # One flat buffer per vehicle (state, commands, outputs; a single vehicle also keeps
