@@ -64,7 +64,7 @@ from ._pack import (
     W_TW,
 )
 from .dynamics import reduced_core
-from .geometry import heading, joint_rates, omega_coefficients
+from .geometry import heading, joint_rate_rows, joint_rates, omega_coefficients
 from .loads import loads_from_headings
 from .motors import limit_torque, pi_step
 from .tire import load_constants, resistance_from_constants
@@ -311,6 +311,13 @@ def _wrap(a):
 
 
 @ijit
+def _t_rows(pp, pw, i):
+    """Pod ``i``'s rows of T at the headings in ``pw`` (geometry.joint_rate_rows)."""
+    return joint_rate_rows(pp[i, P_SX], pp[i, P_SY], pp[i, P_D], pp[i, P_INVD], pp[i, P_INVR],
+                           pw[W_HX, i], pw[W_HY, i])
+
+
+@ijit
 def _project_integrators(pp, ctrl, pw):
     """Remove the internal (fighting) part of the PI integrators (compiled).
 
@@ -326,14 +333,7 @@ def _project_integrators(pp, ctrl, pw):
     g00 = g01 = g02 = g11 = g12 = g22 = 0.0
     b0 = b1 = b2 = 0.0
     for i in range(n):
-        hx = pw[W_HX, i]
-        hy = pw[W_HY, i]
-        rw, lw = omega_coefficients(pp[i, P_SX], pp[i, P_SY], pp[i, P_D], hx, hy)
-        inv_d = pp[i, P_INVD]
-        inv_r = pp[i, P_INVR]
-        # beta_dot row and phi_dot row of T (joint_rates in geometry.py)
-        s0, s1, s2 = hy * inv_d, -hx * inv_d, -lw * inv_d
-        w0, w1, w2 = hx * inv_r, hy * inv_r, rw * inv_r
+        s0, s1, s2, w0, w1, w2 = _t_rows(pp, pw, i)
         i_s = ctrl[base + B_INT_S * n + i]
         i_w = ctrl[base + B_INT_W * n + i]
         g00 += s0 * s0 + w0 * w0
@@ -349,13 +349,9 @@ def _project_integrators(pp, ctrl, pw):
     if not ok:
         return
     for i in range(n):
-        hx = pw[W_HX, i]
-        hy = pw[W_HY, i]
-        rw, lw = omega_coefficients(pp[i, P_SX], pp[i, P_SY], pp[i, P_D], hx, hy)
-        inv_d = pp[i, P_INVD]
-        inv_r = pp[i, P_INVR]
-        ctrl[base + B_INT_S * n + i] = (hy * y0 - hx * y1 - lw * y2) * inv_d
-        ctrl[base + B_INT_W * n + i] = (hx * y0 + hy * y1 + rw * y2) * inv_r
+        s0, s1, s2, w0, w1, w2 = _t_rows(pp, pw, i)
+        ctrl[base + B_INT_S * n + i] = s0 * y0 + s1 * y1 + s2 * y2
+        ctrl[base + B_INT_W * n + i] = w0 * y0 + w1 * y1 + w2 * y2
 
 
 @ijit

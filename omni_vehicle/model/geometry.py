@@ -63,6 +63,18 @@ def joint_rates(sx, sy, d, inv_d, inv_r, hx, hy, vx, vy, w):
 
 
 @ijit
+def joint_rate_rows(sx, sy, d, inv_d, inv_r, hx, hy):
+    """The pod's two rows of T = d(joint rates)/d(body twist) (compiled).
+
+    ``(b0, b1, b2, f0, f1, f2)`` with beta_dot = (b0, b1, b2) . (v_x, v_y, omega) and
+    phi_dot = (f0, f1, f2) . (v_x, v_y, omega): the coefficients of :func:`joint_rates`
+    (corrected Eq. 6), for code that needs T itself rather than the rates.
+    """
+    rw, lw = omega_coefficients(sx, sy, d, hx, hy)
+    return hy * inv_d, -hx * inv_d, -lw * inv_d, hx * inv_r, hy * inv_r, rw * inv_r
+
+
+@ijit
 def row_rates(sx, sy, hx, hy, vx, vy, w, bd):
     """``(dA/dt u)`` of the rolling and the lateral row of one pod (compiled).
 

@@ -45,3 +45,17 @@ def test_projected_integrators_leave_no_fighting_at_rest_and_move_the_same():
     # The motion is the same to within the tracking error of the loops (centimetres).
     np.testing.assert_allclose(state_b.pose_world[:2], state_a.pose_world[:2], atol=0.03)
     assert state_b.pose_world[0] > 0.6 and state_b.pose_world[1] > 0.6
+
+
+def test_joint_rate_rows_are_the_coefficients_of_joint_rates():
+    from omni_vehicle.model.geometry import joint_rate_rows, joint_rates
+
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        sx, sy, hx_angle = rng.normal(), rng.normal(), rng.uniform(-np.pi, np.pi)
+        d, r = rng.uniform(0.05, 0.3), rng.uniform(0.1, 0.4)
+        hx, hy = np.cos(hx_angle), np.sin(hx_angle)
+        twist = rng.normal(size=3)
+        rows = np.array(joint_rate_rows(sx, sy, d, 1 / d, 1 / r, hx, hy)).reshape(2, 3)
+        rates = joint_rates(sx, sy, d, 1 / d, 1 / r, hx, hy, *twist)
+        np.testing.assert_allclose(rows @ twist, rates, rtol=1e-12, atol=1e-12)
