@@ -7,10 +7,10 @@ Two numbers (medians), for the README and ``omni-vehicle bench``:
    subscribed from this process; the plant's user + system CPU time is read from
    ``/proc/<pid>/stat`` in 1 s windows after a warm-up. Target <= 25 % of one core.
 2. **As-fast-as-possible real-time factor**: kinematics + plant (real_time_factor 0,
-   publish_clock) + a scenario driver, all in one process and one executor, on the paper's 40 s
-   manoeuvre (``omni_vehicle.scenario``; a scripted +y, +x, rotation, combined sequence if it
-   is missing); sim time / wall time. Target >= 20. Measured with rclpy's
-   SingleThreadedExecutor (what the demo uses), its experimental EventsExecutor, and in lockstep.
+   publish_clock) + the maneuver node, all in one process and one executor, on the paper's
+   Fig. 14 manoeuvre (``config/maneuver_fig14.yaml``); sim time / wall time. Target >= 20.
+   Measured with rclpy's EventsExecutor (what the node processes and the demo's vehicle loop
+   use), its classic SingleThreadedExecutor, and in lockstep.
 
 Run ``omni-vehicle bench --only plant`` (or ``python -m omni_vehicle.benchmarks.plant
 [--quick]``); :func:`bench_results` returns the numbers.
@@ -157,48 +157,25 @@ def measure_cpu_share(duration_s: float = 10.0, warmup_s: float = 4.0) -> dict:
 # --------------------------------------------------------------------------------------------
 # 2. As fast as possible, kinematics in the same process
 # --------------------------------------------------------------------------------------------
-def _scenario():
-    """(twist_body(t, theta), duration_s, name) of the manoeuvre."""
-    try:
-        from omni_vehicle.scenario import Scenario
-
-        scenario = Scenario.default()
-        return scenario.twist_body, scenario.duration_s, scenario.name
-    except Exception:  # noqa: BLE001 - fall back to the scripted sequence
-        segments = [
-            ((0.0, 0.4, 0.0), 10.0),
-            ((0.4, 0.0, 0.0), 10.0),
-            ((0.0, 0.0, 0.3), 10.0),
-            ((0.3, -0.2, 0.15), 10.0),
-        ]
-
-        def twist_body(t_s: float, theta: float = 0.0):
-            start = 0.0
-            for twist, duration in segments:
-                if t_s < start + duration:
-                    return twist
-                start += duration
-            return (0.0, 0.0, 0.0)
-
-        return twist_body, 40.0, "scripted"
-
-
 def measure_fast_rtf(
     executor_kind: str = "single", lockstep: bool = False, deadline_s: float = 600.0
 ) -> dict:
-    """Real-time factor of the whole manoeuvre at real_time_factor 0 in one process."""
+    """Real-time factor of the whole manoeuvre at real_time_factor 0 in one process.
+
+    The graph is the demo's vehicle loop without the recorder: the maneuver node (the paper's
+    Fig. 14 scenario, heading from odom for its world-frame segments, 50 Hz), the kinematics
+    node (``use_sim_time``) and the plant (real_time_factor 0, publish_clock), in one executor
+    spun until the maneuver reports done (its 0.5 s hold included).
+    """
     import rclpy
-    from geometry_msgs.msg import Twist
-    from nav_msgs.msg import Odometry
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
     from omni_vehicle.nodes.kinematics import KinematicsNode
+    from omni_vehicle.nodes.maneuver import ManeuverNode
     from omni_vehicle.nodes.plant import PlantNode
-    from omni_vehicle.ros.conversions import array_to_twist, odometry_to_arrays
 
-    twist_body, duration_s, name = _scenario()
     env = _ros_env()
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
     ctx = Context()
@@ -212,24 +189,7 @@ def measure_fast_rtf(
     ns = f"/bench_fast_{os.getpid()}_{time.monotonic_ns()}"
     sim_time = [Parameter("use_sim_time", value=True)]
     kinematics = KinematicsNode(context=ctx, namespace=ns, parameter_overrides=sim_time)
-    driver = rclpy.create_node(
-        "bench_scenario", namespace=ns, context=ctx, parameter_overrides=sim_time
-    )
-    cmd_pub = driver.create_publisher(Twist, "cmd_vel", 10)
-    heading = [0.0]
-
-    def on_odom(msg):
-        heading[0] = float(odometry_to_arrays(msg)[0][2])
-
-    driver.create_subscription(Odometry, "odom", on_odom, 10)
-
-    def on_timer():
-        t = driver.get_clock().now().nanoseconds * 1e-9
-        cmd_pub.publish(array_to_twist(twist_body(t, heading[0])))
-
-    driver.create_timer(0.02, on_timer)
-    executor.add_node(kinematics)
-    executor.add_node(driver)
+    maneuver = ManeuverNode(context=ctx, namespace=ns, parameter_overrides=sim_time)
     plant = PlantNode(
         context=ctx,
         namespace=ns,
@@ -239,22 +199,27 @@ def measure_fast_rtf(
             Parameter("lockstep", value=lockstep),
         ],
     )
-    executor.add_node(plant)
+    nodes = (plant, kinematics, maneuver)
+    for node in nodes:
+        executor.add_node(node)
     wall0 = time.perf_counter()
     cpu0 = time.process_time()
     deadline = wall0 + deadline_s
     try:
-        while plant.sim_time_ns < duration_s * 1e9 and time.perf_counter() < deadline:
-            executor.spin_once(timeout_sec=0.1)
+        while not maneuver.is_done and time.perf_counter() < deadline:
+            executor.spin_until_future_complete(maneuver.done, timeout_sec=1.0)
         wall = time.perf_counter() - wall0
         cpu = time.process_time() - cpu0
         state = plant.simulator.state
+        done = maneuver.is_done
     finally:
-        for node in (plant, kinematics, driver):
+        for node in nodes:
             executor.remove_node(node)
             node.destroy_node()
         executor.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown(context=ctx)
+    if not done:
+        raise RuntimeError(f"the manoeuvre did not finish within {deadline_s:g} s of wall time")
     sim = plant.sim_time_ns * 1e-9
     return {
         "rtf": sim / wall,
@@ -262,7 +227,7 @@ def measure_fast_rtf(
         "sim_s": sim,
         "wall_s": wall,
         "cpu_s": cpu,
-        "scenario": name,
+        "scenario": maneuver.scenario.name,
         "final_pose": [float(v) for v in state.pose_world],
     }
 
@@ -296,11 +261,11 @@ def bench_results(quick: bool = False) -> dict:
     )
     results["plant_cpu_target_pct"] = CPU_TARGET_PCT
     for label, kind, lockstep in (
-        ("single_threaded", "single", False),
         ("events_executor", "events", False),
-        ("lockstep_single_threaded", "single", True),
+        ("lockstep_events_executor", "events", True),
+        ("single_threaded", "single", False),
     ):
-        if quick and label != "single_threaded":
+        if quick and label != "events_executor":
             continue
         runs = [_fast_rtf_isolated(kind, lockstep) for _ in range(repeats)]
         results[f"fast_rtf_{label}_median"] = statistics.median(r["rtf"] for r in runs)

@@ -15,7 +15,7 @@ from .dynamics import (
     solve_dynamics_dense,
 )
 from .geometry import constraint_matrix, joint_rate_matrix, pod_frames
-from .kinematics import forward_kinematics, inverse_kinematics
+from .kinematics import InverseKinematics, forward_kinematics, inverse_kinematics
 from .loads import wheel_loads
 from .motors import ControllerConfig
 from .simulator import (
@@ -34,6 +34,7 @@ __all__ = [
     "OUTPUT_FIELDS",
     "BatchSimulator",
     "ControllerConfig",
+    "InverseKinematics",
     "MotorLimits",
     "Pod",
     "SimResult",

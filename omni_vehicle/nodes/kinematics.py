@@ -34,7 +34,7 @@ from geometry_msgs.msg import Twist, TwistStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from omni_vehicle.model import inverse_kinematics
+from omni_vehicle.model import InverseKinematics
 from omni_vehicle.ros.conversions import (
     OK,
     WARN,
@@ -193,7 +193,7 @@ class KinematicsNode(Node):
             self.destroy_node()
             raise
         n = self._vehicle.n_pods
-        inverse_kinematics(self._vehicle, np.zeros(3), np.zeros(n))  # compile before the 1st tick
+        self._ik = InverseKinematics(self._vehicle)  # compiled before the first tick
         self._layout = JointLayout(n)
         self._period_s = 1.0 / self._config.rate_hz
         self._wheel_motor_radps = min(p.wheel_motor.speed_radps for p in self._vehicle.pods)
@@ -215,6 +215,7 @@ class KinematicsNode(Node):
         self._nan_wheels = np.full(n, np.nan)
         self._zeros = np.zeros(n)
         self._reported_rejections = 0
+        self._setpoint_msg = None  # filled again every period (publish serialises it at once)
 
         twist_type = TwistStamped if self._config.cmd_vel_stamped else Twist
         self._setpoint_pub = self.create_publisher(JointState, "pod_setpoints", 10)
@@ -376,18 +377,21 @@ class KinematicsNode(Node):
             return
         if self._said_waiting and self._last is None:
             self.get_logger().info("joint_states received: following cmd_vel")
-        cmd = limit_command(
-            self._vehicle, previous, target, self._beta, self._period_s, **self._limits
-        )
+        cmd = limit_command(self._ik, previous, target, self._beta, self._period_s, **self._limits)
         self._last = cmd
         self._twist = cmd.twist_body
         self._publish(stamp, cmd.twist_body, cmd.beta_dot, cmd.phi_dot, self._beta)
 
     def _publish(self, stamp, twist, beta_dot, phi_dot, beta) -> None:
-        msg = self._layout.message(
-            stamp, position=(beta, self._nan_wheels), velocity=(beta_dot, phi_dot)
+        self._setpoint_msg = self._layout.message(
+            stamp,
+            position=(beta, self._nan_wheels),
+            velocity=(beta_dot, phi_dot),
+            msg=self._setpoint_msg,
         )
-        self._setpoint_pub.publish(msg)
+        self._setpoint_pub.publish(self._setpoint_msg)
+        if self._limited_pub.get_subscription_count() == 0:
+            return  # nobody listens: not worth building (a subscriber is counted once matched)
         if self._config.cmd_vel_stamped:
             self._limited_pub.publish(array_to_twist_stamped(twist, stamp, self._cmd_frame))
         else:

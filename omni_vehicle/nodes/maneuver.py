@@ -42,9 +42,10 @@ from rclpy.task import Future
 from rclpy.time import Time
 
 from omni_vehicle.ros.conversions import (
+    MessageError,
     array_to_twist,
     array_to_twist_stamped,
-    odometry_to_arrays,
+    odometry_pose_from_cdr,
 )
 from omni_vehicle.scenario import Scenario, default_scenario_path, load_scenario
 
@@ -195,8 +196,9 @@ class ManeuverNode(Node):
         self._pub = self.create_publisher(msg_type, "cmd_vel", QoSProfile(depth=10))
         self._odom_sub = None
         if scenario.has_world_segments and self._heading_source != "open_loop":
+            # raw: only the yaw is needed, read from the CDR bytes (see odometry_pose_from_cdr)
             self._odom_sub = self.create_subscription(
-                Odometry, "odom", self._on_odom, QoSProfile(depth=10)
+                Odometry, "odom", self._on_odom, QoSProfile(depth=10), raw=True
             )
         self._timer = self.create_timer(1.0 / float(p["rate_hz"]), self._on_timer)
         self.get_logger().info(
@@ -247,8 +249,12 @@ class ManeuverNode(Node):
         return self.done.done()
 
     # ------------------------------------------------------------------ callbacks
-    def _on_odom(self, msg: Odometry) -> None:
-        yaw = float(odometry_to_arrays(msg)[0][2])
+    def _on_odom(self, data: bytes) -> None:
+        try:
+            yaw = odometry_pose_from_cdr(data)[2]
+        except MessageError as exc:
+            self.get_logger().warning(f"odom ignored: {exc}", throttle_duration_sec=5.0)
+            return
         if not math.isfinite(yaw):
             self.get_logger().warning(
                 "odom orientation is not finite; ignored", throttle_duration_sec=5.0

@@ -12,6 +12,10 @@ end of every period the node publishes, in this order,
   :data:`omni_vehicle.interfaces.TRACTION_FIELDS`);
 - ``/clock`` (rosgraph_msgs/Clock) when ``publish_clock:=true``.
 
+``odom``, ``traction`` and ``/diagnostics`` are built only while someone subscribes to them (the
+publisher's matched-subscription count, checked every period): building messages nobody reads
+is most of a period's cost as fast as possible. ``joint_states`` and ``/clock`` always go out.
+
 ``/diagnostics`` (at ``diagnostics_rate_hz`` of simulated time) carries one status per pod,
 ``omni_vehicle/pod<i>/traction`` (OK below 0.8 utilisation, WARN from 0.8, ERROR "slip predicted"
 from 1.0; the values are those of the worst period since the last report), and the vehicle
@@ -390,6 +394,7 @@ class PlantNode(Node):
         self._joint_msg = None
         self._odom_msg = None
         self._traction_msg = None
+        self._clock_msg = ClockMsg()
 
         if cfg.control_mode == "torque":
             self.create_subscription(JointState, "pod_torques", self._on_torques, 10)
@@ -696,6 +701,8 @@ class PlantNode(Node):
 
     # ---------------------------------------------------------------------------- outputs
     def _publish_outputs(self) -> None:
+        # Outputs nobody subscribes to are not built (see the module docstring); joint_states
+        # always is, since lockstep matches the setpoints against the beta it carries.
         state = self._sim.state
         stamp = self._stamp()
         n = self._n
@@ -715,28 +722,34 @@ class PlantNode(Node):
             msg=self._joint_msg,
         )
         self._joint_pub.publish(self._joint_msg)
-        self._odom_msg = odometry_msg(
-            stamp,
-            self._config.odom_frame_id,
-            self._config.base_frame_id,
-            state.pose_world,
-            u[0:3],
-            msg=self._odom_msg,
-        )
-        self._odom_pub.publish(self._odom_msg)
+        if self._odom_pub.get_subscription_count():
+            self._odom_msg = odometry_msg(
+                stamp,
+                self._config.odom_frame_id,
+                self._config.base_frame_id,
+                state.pose_world,
+                u[0:3],
+                msg=self._odom_msg,
+            )
+            self._odom_pub.publish(self._odom_msg)
         if out is not None:
             table = np.stack([getattr(out, f) for f in TRACTION_FIELDS], axis=1)
-            self._traction_msg = traction_msg(table, msg=self._traction_msg)
-            self._traction_pub.publish(self._traction_msg)
+            if self._traction_pub.get_subscription_count():
+                self._traction_msg = traction_msg(table, msg=self._traction_msg)
+                self._traction_pub.publish(self._traction_msg)
             if self._worst is None:
                 self._worst = table.copy()
             else:
                 worse = ~(table[:, _UTILIZATION] <= self._worst[:, _UTILIZATION])
                 self._worst[worse] = table[worse]
         if self._clock_pub is not None:
-            self._clock_pub.publish(ClockMsg(clock=stamp))
+            self._clock_msg.clock = stamp
+            self._clock_pub.publish(self._clock_msg)
         if self._periods % self._diag_every == 0:
-            self._publish_diagnostics(stamp)
+            if self._diag_pub.get_subscription_count():
+                self._publish_diagnostics(stamp)
+            else:
+                self._worst = None  # the next report covers the periods from now on
 
     def _publish_diagnostics(self, stamp) -> None:
         statuses = []

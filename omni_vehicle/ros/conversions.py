@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import array
 import math
+import struct
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -307,16 +308,64 @@ def odometry_msg(
     return msg
 
 
+def _yaw(qx: float, qy: float, qz: float, qw: float) -> float:
+    """Rotation about z of a unit quaternion, rad."""
+    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
 def odometry_to_arrays(msg: Odometry) -> tuple[np.ndarray, np.ndarray]:
     """``(pose_world (3,), twist_body (3,))`` of an Odometry (yaw from the quaternion)."""
     q = msg.pose.pose.orientation
-    yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    yaw = _yaw(q.x, q.y, q.z, q.w)
     p = msg.pose.pose.position
     t = msg.twist.twist
     return (
         np.array([p.x, p.y, yaw], dtype=np.float64),
         np.array([t.linear.x, t.linear.y, t.angular.z], dtype=np.float64),
     )
+
+
+_CDR_LE = b"\x00\x01"  # encapsulation of little-endian plain CDR (what rmw_fastrtps writes)
+_UINT32 = struct.Struct("<I")
+_POSE7 = struct.Struct("<7d")
+
+
+def odometry_pose_from_cdr(data: bytes) -> tuple[float, float, float]:
+    """``(X, Y, theta)`` of a serialized nav_msgs/Odometry (a ``raw=True`` subscription's bytes).
+
+    Reads the pose straight from the CDR bytes: header stamp, the two frame id strings, then
+    position and orientation (doubles aligned to 8 from the start of the body), about a
+    microsecond where deserializing the whole message into Python objects (two 36-element
+    covariances, nested messages) costs tens. Any other encapsulation, or bytes too short for
+    what they announce, falls back to ``rclpy.serialization.deserialize_message``.
+
+    Raises
+    ------
+    MessageError
+        The bytes are not an Odometry message.
+    """
+    if bytes(data[:2]) == _CDR_LE:
+        body = memoryview(data)[4:]
+        try:
+            pos = 8  # header.stamp: int32 sec, uint32 nanosec
+            for _ in range(2):  # header.frame_id, child_frame_id: uint32 length (with NUL), chars
+                pos += -pos % 4
+                (length,) = _UINT32.unpack_from(body, pos)
+                pos += 4 + length
+            pos += -pos % 8
+            x, y, _z, qx, qy, qz, qw = _POSE7.unpack_from(body, pos)
+        except struct.error:
+            pass  # truncated or another layout: let the full deserializer decide
+        else:
+            return x, y, _yaw(qx, qy, qz, qw)
+    from rclpy.serialization import deserialize_message
+
+    try:
+        msg = deserialize_message(bytes(data), Odometry)
+    except Exception as exc:  # noqa: BLE001 - rclpy raises several types for bad bytes
+        raise MessageError(f"not a nav_msgs/Odometry message ({len(data)} bytes): {exc}") from None
+    pose, _ = odometry_to_arrays(msg)
+    return float(pose[0]), float(pose[1]), float(pose[2])
 
 
 # --------------------------------------------------------------------------------------------

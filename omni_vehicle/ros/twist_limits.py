@@ -20,6 +20,7 @@ around (beta_dot up to |v| / d) slows the vehicle as fast as the steering rate r
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,8 +66,9 @@ def ramp_twist(
         True if the target was not reached this period.
     """
     delta = np.asarray(target, dtype=float) - previous
-    dv = float(np.hypot(delta[0], delta[1]))
-    dw = abs(float(delta[2]))
+    dx, dy, dz = delta.tolist()
+    dv = math.hypot(dx, dy)
+    dw = abs(dz)
     factor = 1.0
     if dv > max_linear_accel_mps2 * dt_s:
         factor = min(factor, max_linear_accel_mps2 * dt_s / dv)
@@ -91,7 +93,9 @@ def limit_command(
 
     Parameters
     ----------
-    vehicle : omni_vehicle.model.Vehicle
+    vehicle : omni_vehicle.model.Vehicle or omni_vehicle.model.InverseKinematics
+        The vehicle, or its bound inverse kinematics (the same numbers, much cheaper per
+        call: what a control loop passes).
     previous : ndarray (3,)
         Twist executed in the previous period.
     target : ndarray (3,)
@@ -105,14 +109,17 @@ def limit_command(
     -------
     LimitedCommand
     """
-    from omni_vehicle.model import inverse_kinematics
+    from omni_vehicle.model import InverseKinematics, inverse_kinematics
 
     twist, ramped = ramp_twist(
         previous, target, dt_s, max_linear_accel_mps2, max_angular_accel_radps2
     )
-    beta_dot, phi_dot = inverse_kinematics(vehicle, twist, beta)
-    peak_wheel = float(np.max(np.abs(phi_dot)))
-    peak_steer = float(np.max(np.abs(beta_dot)))
+    if isinstance(vehicle, InverseKinematics):
+        beta_dot, phi_dot = vehicle(twist, beta)
+    else:
+        beta_dot, phi_dot = inverse_kinematics(vehicle, twist, beta)
+    peak_wheel = float(np.abs(phi_dot).max())
+    peak_steer = float(np.abs(beta_dot).max())
     scale = 1.0
     limiting = "acceleration" if ramped else "none"
     if peak_wheel > max_wheel_speed_radps:

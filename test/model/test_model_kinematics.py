@@ -145,3 +145,44 @@ def test_bad_input_names_the_argument(args, name):
 
     with pytest.raises(ValueError, match=name):
         inverse_kinematics(Vehicle.default(), *args)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_bound_inverse_kinematics_gives_the_same_numbers(vehicle, seed):
+    """InverseKinematics (the control-loop path) equals inverse_kinematics bit for bit."""
+    from omni_vehicle.model import InverseKinematics
+
+    rng = np.random.default_rng(300 + seed)
+    ik = InverseKinematics(vehicle)
+    for _ in range(20):
+        beta = rng.uniform(-4.0, 4.0, vehicle.n_pods)
+        twist = rng.normal(size=3) * np.array([0.5, 0.5, 0.4])
+        bd, pd = ik(twist, beta)
+        bd_ref, pd_ref = inverse_kinematics(vehicle, twist, beta)
+        np.testing.assert_array_equal(bd, bd_ref)
+        np.testing.assert_array_equal(pd, pd_ref)
+    # fresh arrays every call: a caller may keep the previous result
+    first = ik([0.1, 0.0, 0.0], np.zeros(vehicle.n_pods))
+    ik([0.0, 0.3, 0.0], np.zeros(vehicle.n_pods))
+    assert first[1][0] == pytest.approx(0.1 / vehicle.pods[0].wheel_radius_m * math.cos(
+        math.atan2(vehicle.pods[0].position_m[1], vehicle.pods[0].position_m[0])))
+
+
+def _bad_ik_inputs(n):
+    beta_inf = np.zeros(n)
+    beta_inf[-1] = math.inf
+    return [
+        ([0.1, 0.0], np.zeros(n), "shape"),
+        ([0.1, 0.0, 0.0], np.zeros(n + 1), "shape"),
+        ([math.nan, 0.0, 0.0], np.zeros(n), "finite"),
+        ([0.0, 0.0, 0.0], beta_inf, "finite"),
+    ]
+
+
+def test_bound_inverse_kinematics_rejects_bad_input(vehicle):
+    from omni_vehicle.model import InverseKinematics
+
+    ik = InverseKinematics(vehicle)
+    for twist, beta, what in _bad_ik_inputs(vehicle.n_pods):
+        with pytest.raises(ValueError, match=what):
+            ik(twist, beta)

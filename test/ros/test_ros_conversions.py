@@ -5,6 +5,8 @@ import math
 import numpy as np
 import pytest
 from geometry_msgs.msg import Twist, TwistStamped, WrenchStamped
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -20,6 +22,7 @@ from omni_vehicle.ros.conversions import (
     diagnostic_status,
     ns_to_stamp,
     odometry_msg,
+    odometry_pose_from_cdr,
     odometry_to_arrays,
     stamp_to_ns,
     status_level,
@@ -137,6 +140,35 @@ def test_odometry_round_trip(yaw):
     np.testing.assert_array_equal(t, twist)
     cov = np.asarray(msg.pose.covariance).reshape(6, 6)
     assert np.all(np.diag(cov) > 0.0) and np.count_nonzero(cov - np.diag(np.diag(cov))) == 0
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    frame_id=st.text(max_size=12),
+    child_frame_id=st.text(max_size=12),
+    pose=st.tuples(
+        st.floats(-1e6, 1e6), st.floats(-1e6, 1e6), st.floats(-math.pi + 1e-6, math.pi - 1e-6)
+    ),
+    stamp_ns=st.integers(0, 2**40),
+)
+def test_odometry_pose_read_from_cdr_bytes_equals_full_deserialization(
+    frame_id, child_frame_id, pose, stamp_ns
+):
+    """The maneuver node's raw odom path reads what deserialize_message would give."""
+    from rclpy.serialization import serialize_message
+
+    msg = odometry_msg(ns_to_stamp(stamp_ns), frame_id or "odom", child_frame_id, pose, (0, 0, 0))
+    data = serialize_message(msg)
+    assert odometry_pose_from_cdr(data) == tuple(float(v) for v in odometry_to_arrays(msg)[0])
+
+
+def test_odometry_pose_from_bad_cdr_bytes_is_a_message_error():
+    from rclpy.serialization import serialize_message
+
+    data = serialize_message(odometry_msg(ns_to_stamp(1), "odom", "base_link", (1, 2, 3), (0,) * 3))
+    for bad in (b"", data[:40], data[:12] + b"\xff\xff\xff\x7f" + data[16:]):
+        with pytest.raises(MessageError, match="not a nav_msgs/Odometry"):
+            odometry_pose_from_cdr(bad)
 
 
 def test_traction_layout_is_labelled_pod_by_field():

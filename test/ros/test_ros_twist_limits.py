@@ -56,3 +56,19 @@ def test_within_limits_the_setpoints_are_the_inverse_kinematics():
     bd, pd = inverse_kinematics(vehicle, target, beta)
     np.testing.assert_array_equal(cmd.beta_dot, bd)
     np.testing.assert_array_equal(cmd.phi_dot, pd)
+
+
+@pytest.mark.parametrize("target", [[0.2, 0.1, 0.05], [3.0, 0.0, 0.0], [0.0, 0.0, 3.0]])
+def test_bound_inverse_kinematics_gives_the_same_command(target):
+    """The kinematics node passes InverseKinematics; the command is the one of the vehicle."""
+    from omni_vehicle.model import InverseKinematics
+
+    vehicle = Vehicle.default()
+    beta = np.array([0.3, -0.2, 1.0, 2.5])
+    prev = np.array([0.1, -0.1, 0.0])
+    target = np.asarray(target, dtype=float)
+    slow = limit_command(vehicle, prev, target, beta, 0.01, **LIMITS)
+    fast = limit_command(InverseKinematics(vehicle), prev, target, beta, 0.01, **LIMITS)
+    for field in ("twist_body", "beta_dot", "phi_dot"):
+        np.testing.assert_array_equal(getattr(fast, field), getattr(slow, field))
+    assert (fast.scale, fast.limiting) == (slow.scale, slow.limiting)
