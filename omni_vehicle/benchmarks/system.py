@@ -171,7 +171,7 @@ class LoadRun:
     recorded_cmd_vel: int
     #: Messages per topic in the bag.
     bag_counts: dict
-    #: (time.time() at receipt, message) of pod_setpoints / joint_states in this process.
+    #: (DDS receive time, time.time() base; message) of pod_setpoints / joint_states here.
     setpoints: list
     joint_states: list
     #: (time.time() at receipt, values) of the plant's vehicle status.
@@ -188,6 +188,12 @@ class LoadRun:
     def window(self) -> tuple[float, float]:
         """Wall-clock interval (time.time()) during which every flood was publishing."""
         return (max(f["t_start"] for f in self.floods), min(f["t_end"] for f in self.floods))
+
+
+def _received_s(info) -> float:
+    """DDS receive time of a message (``time.time()`` seconds), or now if rmw gave none."""
+    stamp = info.get("received_timestamp") if isinstance(info, dict) else None
+    return stamp * 1e-9 if stamp else time.time()
 
 
 def _wait(ex, condition, timeout_s: float, what: str, procs: Processes, watch=()) -> None:
@@ -237,10 +243,12 @@ def run_load(out_dir: Path, duration_s: float = 10.0, n_floods: int = 3,
     ex = SingleThreadedExecutor(context=ctx)
     node = rclpy.create_node("load_probe", namespace=ns, context=ctx)
     ex.add_node(node)
+    # Receipt times are the DDS receive stamps (system clock, like the floods' time.time()):
+    # the probe's own executor delay under load is not the kinematics node's latency.
     node.create_subscription(JointState, "pod_setpoints",
-                             lambda m: setpoints.append((time.time(), m)), 1000)
+                             lambda m, info: setpoints.append((_received_s(info), m)), 1000)
     node.create_subscription(JointState, "joint_states",
-                             lambda m: joint_states.append((time.time(), m)), 1000)
+                             lambda m, info: joint_states.append((_received_s(info), m)), 1000)
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 100)
     floods: list[dict] = []
     logs: dict = {}

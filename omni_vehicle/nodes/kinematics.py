@@ -14,9 +14,10 @@ current beta, scales the whole twist down if a joint limit would be exceeded
 
 Safe reactions: until the first joint_states, and whenever the last one is older than
 ``joint_states_timeout_s`` (plant stopped), it publishes zero setpoints and says so once; a
-command older than ``cmd_vel_timeout_s`` (receipt time, or ``header.stamp`` in stamped mode)
-ramps to zero within the acceleration limits; a message with NaN/inf fields is ignored with a
-throttled warning naming the field, and the last valid command is kept until the timeout.
+command older than ``cmd_vel_timeout_s`` (receipt time, counted from the first tick after it,
+or ``header.stamp`` in stamped mode) ramps to zero within the acceleration limits; a message
+with NaN/inf fields is ignored with a throttled warning naming the field, and the last valid
+command is kept until the timeout. Plain Twist is read from its CDR bytes (raw subscription).
 
 Lockstep simulation (plant ``lockstep:=true``): when a joint_states message arrives stamped
 exactly at the time of the last control period (it was published after that period's tick), the
@@ -46,6 +47,7 @@ from omni_vehicle.ros.conversions import (
     diagnostic_status,
     ns_to_stamp,
     stamp_to_ns,
+    twist_from_cdr,
     twist_to_array,
 )
 from omni_vehicle.ros.diagnostics import ThrottledWarnings
@@ -206,6 +208,7 @@ class KinematicsNode(Node):
         self._beta_stale = False
         self._cmd: np.ndarray | None = None
         self._cmd_time_ns = 0
+        self._cmd_pending = False  # an unstamped cmd_vel arrived since the last tick
         self._cmd_frame = self._config.base_frame_id
         self._twist = np.zeros(3)
         self._tick: tuple[int, np.ndarray, np.ndarray] | None = None
@@ -221,7 +224,11 @@ class KinematicsNode(Node):
         self._setpoint_pub = self.create_publisher(JointState, "pod_setpoints", 10)
         self._limited_pub = self.create_publisher(twist_type, "cmd_vel_limited", 10)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(twist_type, "cmd_vel", self._on_cmd_vel, 10)
+        # Plain Twist is taken raw and read from its CDR bytes (twist_from_cdr): at 1 kHz the
+        # Python message objects would be most of this node's CPU.
+        self.create_subscription(
+            twist_type, "cmd_vel", self._on_cmd_vel, 10, raw=not self._config.cmd_vel_stamped
+        )
         self.create_subscription(JointState, "joint_states", self._on_joint_states, 10)
         self.create_timer(self._period_s, self._on_tick)
         self.create_timer(self._config.diagnostics_period_s, self._publish_diagnostics)
@@ -287,11 +294,20 @@ class KinematicsNode(Node):
     # ---------------------------------------------------------------------------- callbacks
     def _on_cmd_vel(self, msg) -> None:
         try:
-            twist = twist_to_array(msg)
+            twist = twist_to_array(msg) if self._config.cmd_vel_stamped else twist_from_cdr(msg)
         except MessageError as exc:
             self._warnings.warn(
                 "cmd_vel", f"cmd_vel ignored, {exc}; keeping the last valid command"
             )
+            return
+        if not self._config.cmd_vel_stamped:
+            # Receipt time = the next tick's clock (the age is then known to one period, far
+            # below any useful timeout); a clock read per message costs more than the rest.
+            self._cmd = twist
+            self._cmd_pending = True
+            if self._timed_out:
+                self._timed_out = False
+                self.get_logger().info("cmd_vel received again")
             return
         now_ns = self.get_clock().now().nanoseconds
         t_ns = now_ns
@@ -336,6 +352,9 @@ class KinematicsNode(Node):
 
     def _on_tick(self) -> None:
         now_ns = self.get_clock().now().nanoseconds
+        if self._cmd_pending:
+            self._cmd_pending = False
+            self._cmd_time_ns = now_ns
         self._compute(now_ns, self._twist.copy(), self._target(now_ns))
 
     # ---------------------------------------------------------------------------- the period

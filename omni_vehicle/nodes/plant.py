@@ -32,9 +32,10 @@ cleared; the clock keeps running forward (no backward time jump for ``use_sim_ti
 Pacing (``real_time_factor``):
 
 - ``> 0``: a steady-clock timer fires every period / real_time_factor of wall time; each call
-  advances as many whole periods as the wall clock says are due (no drift: the schedule is
-  computed from the start time, not from the previous call). A call that had to catch up more
-  than one period counts as a step overrun; a backlog beyond ``max_catch_up_s`` is dropped and
+  advances as many whole periods as the wall clock says are due (no drift: one period per
+  point of the timer's grid, counted from its start, not from the previous call). A call that
+  had to catch up more than one period (it came a whole timer period late) counts as a step
+  overrun; a backlog beyond ``max_catch_up_s`` is dropped and
   reported as ``lost_time_s`` (ERROR), never silently.
 - ``0``: as fast as possible, one period per executor callback, so other nodes in the same
   executor run between periods. Once a controller answers every period (``pod_setpoints``
@@ -405,6 +406,12 @@ class PlantNode(Node):
 
         if cfg.real_time_factor > 0.0:
             wall_period_s = 1.0 / (cfg.publish_rate_hz * cfg.real_time_factor)
+            # The schedule is the timer's own grid: rcl fires a timer at whole periods from its
+            # creation (skipping missed ones, never drifting). Read before create_timer, the
+            # anchor is at or just before the timer's start, so a call on its grid point finds
+            # its period due and only a call a whole period late is an overrun.
+            self._wall_period_ns = int(float(wall_period_s) * 1e9)  # as rclpy converts it
+            self._timer_anchor_ns = self._steady.now().nanoseconds
             self.create_timer(wall_period_s, self._on_realtime_timer, clock=self._steady)
         elif not cfg.lockstep:
             # Always ready: one period per executor callback, other callbacks run in between.
@@ -609,12 +616,21 @@ class PlantNode(Node):
         """real_time_factor 0: one period per callback, then yield to the executor."""
         self._advance(1)
 
+    def _restart_schedule(self, now_ns: int) -> None:
+        """Start the real-time schedule at the timer's last grid point: sim time t from there."""
+        grid = (now_ns - self._timer_anchor_ns) // self._wall_period_ns
+        self._wall_ref_ns = self._timer_anchor_ns + grid * self._wall_period_ns
+        self._sim_ref_ns = self._t_ns
+
     def _on_realtime_timer(self) -> None:
         now_ns = self._steady.now().nanoseconds
         cfg = self._config
         if self._wall_ref_ns is None:
-            self._wall_ref_ns, self._sim_ref_ns = now_ns, self._t_ns
-        due_ns = self._sim_ref_ns + int((now_ns - self._wall_ref_ns) * cfg.real_time_factor)
+            self._restart_schedule(now_ns)  # the first call: nothing is due before it
+        # One control period is due per timer grid point passed since the schedule started.
+        due_ns = self._sim_ref_ns + (
+            (now_ns - self._wall_ref_ns) // self._wall_period_ns
+        ) * self._period_ns
         periods = (due_ns - self._t_ns) // self._period_ns
         if periods <= 0:
             return
@@ -635,7 +651,7 @@ class PlantNode(Node):
         done = self._advance(periods)
         if done < periods and self._config.lockstep:
             # Waiting for the controller is not lag: restart the schedule from here.
-            self._wall_ref_ns, self._sim_ref_ns = now_ns, self._t_ns
+            self._restart_schedule(now_ns)
 
     def _on_lockstep_watchdog(self) -> None:
         """Lockstep: run a released period (t = 0) or, while waiting, publish again."""

@@ -1,8 +1,11 @@
 """Recorder node: topics -> rosbag2 bag directory with MCAP storage (``ros2 bag record -s mcap``).
 
 Raw subscriptions hand the serialized CDR bytes to :class:`omni_vehicle.bag.BagWriter` unchanged;
-the log time of each message is its receive time on the node clock (sim time with
-``use_sim_time``). Each topic is subscribed with a QoS every publisher matches (reliable and
+the log time of each message is its receive time: the DDS receive stamp (system clock) on the
+wall clock, the node clock when the message is taken with ``use_sim_time``. The publish time is
+the writer's source stamp. The recorder process takes what has queued on all topics at once and
+then waits ``batch_period_s`` (wall clock only), so a flood costs one wake-up per batch.
+Each topic is subscribed with a QoS every publisher matches (reliable and
 transient local only where all publishers offer them, as rosbag2 does). With ``topics`` empty,
 every topic in the graph is recorded and the graph is polled every ``discovery_period_s`` for
 new ones. SIGINT, SIGTERM or shutdown close the bag (summary, indexes, ``metadata.yaml``); after
@@ -70,6 +73,7 @@ class RecorderConfig:
     discovery_period_s: float
     qos_depth: int
     fsync: bool
+    batch_period_s: float = 0.0
 
     def __post_init__(self) -> None:
         if self.compression not in COMPRESSIONS:
@@ -186,6 +190,17 @@ def declare_recorder_parameters(node: Node) -> RecorderConfig:
                 integer_range=[IntegerRange(from_value=1, to_value=100000, step=1)],
             ),
         ),
+        "batch_period_s": (
+            0.005,
+            _descriptor(
+                "Recorder process on the wall clock: s it waits after taking messages before "
+                "it takes the next ones, so a 1 kHz topic costs one wake-up per period instead "
+                "of one per message (log times are the DDS receive stamps either way). 0 wakes "
+                "per message. Ignored with use_sim_time (log time = sim clock at the take).",
+                ParameterType.PARAMETER_DOUBLE,
+                floating_point_range=[FloatingPointRange(from_value=0.0, to_value=0.1)],
+            ),
+        ),
         "fsync": (
             False,
             _descriptor(
@@ -211,6 +226,7 @@ def declare_recorder_parameters(node: Node) -> RecorderConfig:
         discovery_period_s=float(values["discovery_period_s"]),
         qos_depth=int(values["qos_depth"]),
         fsync=bool(values["fsync"]),
+        batch_period_s=float(values["batch_period_s"]),
     )
 
 
@@ -315,6 +331,9 @@ class RecorderNode(Node):
         self._start_s = time.monotonic()
         self._warned_missing = False
         self._drain_enabled = True
+        # Wall-clock nodes stamp messages with their DDS receive time (exact whatever the
+        # recorder's scheduling delay); a sim-time node uses its clock at the take.
+        self._wall_log_time = not self.get_parameter("use_sim_time").value
         # Flushing and discovery run on wall time: with use_sim_time the node clock may stand
         # still (no /clock yet, paused simulation) while topics appear and data must reach disk.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -386,7 +405,7 @@ class RecorderNode(Node):
 
         def callback(data: bytes, info: Any, topic: str = name) -> None:
             self._on_message(topic, data, info)
-            self._drain(topic)
+            self._drain_all()
 
         self._recorded[name] = self.create_subscription(msg_class, name, callback, qos, raw=True)
         self.get_logger().info(f"recording {name} ({msgtype})")
@@ -401,7 +420,11 @@ class RecorderNode(Node):
         if self._closed:
             return
         try:
-            log_time_ns = self.get_clock().now().nanoseconds
+            received_ns = info.get("received_timestamp") if isinstance(info, dict) else None
+            if self._wall_log_time and received_ns:
+                log_time_ns = received_ns  # the DDS receive time, on the system clock
+            else:
+                log_time_ns = self.get_clock().now().nanoseconds
             publish_time_ns = info.get("source_timestamp") if isinstance(info, dict) else None
             self.writer.write(topic, data, log_time_ns, publish_time_ns)
         except BagError as err:
@@ -410,26 +433,34 @@ class RecorderNode(Node):
             self.get_logger().error(f"dropping a message on {topic}: {err}",
                                     throttle_duration_sec=5.0)
 
-    def _drain(self, topic: str) -> None:
-        """Take the messages already queued on ``topic`` without going back to the executor.
+    @property
+    def batch_period_s(self) -> float:
+        """Wait of the recorder process after a take (0 with use_sim_time); see the parameter."""
+        return self.config.batch_period_s if self._wall_log_time else 0.0
 
-        The executor takes one message per wait and rebuilds its wait set in Python each time;
-        when the recorder has fallen behind (a loaded machine), draining the queue here costs a
-        fraction of that, so the backlog shrinks instead of overflowing the queue.
+    def _drain_all(self) -> None:
+        """Take the messages already queued on every topic without going back to the executor.
+
+        The classic executor takes one message per wait and rebuilds its wait set in Python
+        each time (about 0.15 ms); taking the queues here costs a fraction of that, so a
+        backlog shrinks instead of overflowing the queue, and with ``batch_period_s`` the
+        process wakes once per batch rather than once per message.
         """
-        sub = self._recorded.get(topic)
-        if sub is None or self._closed or not self._drain_enabled:
+        if self._closed or not self._drain_enabled:
             return
         try:
-            handle = sub.handle
-            for _ in range(_DRAIN_LIMIT):
-                with handle:
-                    taken = handle.take_message(sub.msg_type, True)
-                if taken is None:
-                    return
-                self._on_message(topic, taken[0], taken[1])
-                if self._closed:
-                    return
+            for topic, sub in list(self._recorded.items()):
+                if sub is None:
+                    continue
+                handle = sub.handle
+                for _ in range(_DRAIN_LIMIT):
+                    with handle:
+                        taken = handle.take_message(sub.msg_type, True)
+                    if taken is None:
+                        break
+                    self._on_message(topic, taken[0], taken[1])
+                    if self._closed:
+                        return
         except Exception as err:  # noqa: BLE001 - rclpy internals changed: use the executor
             self._drain_enabled = False
             self.get_logger().warning(f"queue draining disabled ({err}); the executor delivers "
@@ -506,8 +537,13 @@ def main(args: list[str] | None = None) -> int:
         node = RecorderNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        taken = node.writer.message_count
         while not stop_requested and not node.stopped.done():
             executor.spin_once(timeout_sec=0.1)
+            if node.writer.message_count != taken:
+                taken = node.writer.message_count
+                if node.batch_period_s > 0.0:
+                    time.sleep(node.batch_period_s)  # let the queues fill: one wake per batch
         status = 1 if node.error else 0
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -33,6 +33,7 @@ from omni_vehicle.interfaces import TRACTION_FIELDS, joint_names
 #: zero), so the covariance is a small diagonal rather than an estimate of sensor error.
 GROUND_TRUTH_VARIANCE = 1e-9
 
+_CDR_LE = b"\x00\x01"  # encapsulation of little-endian plain CDR (what rmw_fastrtps writes)
 _TWIST_FIELDS = ("linear.x", "linear.y", "linear.z", "angular.x", "angular.y", "angular.z")
 _WRENCH_FIELDS = ("force.x", "force.y", "force.z", "torque.x", "torque.y", "torque.z")
 
@@ -205,11 +206,41 @@ def twist_to_array(msg: Twist | TwistStamped) -> np.ndarray:
         Naming every non-finite field.
     """
     t = msg.twist if isinstance(msg, TwistStamped) else msg
-    values = (t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z)
-    bad = _nonfinite(values, _TWIST_FIELDS)
-    if bad:
-        raise MessageError("non-finite field(s): " + ", ".join(bad))
-    return np.array([t.linear.x, t.linear.y, t.angular.z], dtype=np.float64)
+    return _planar_twist((t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y,
+                          t.angular.z))
+
+
+def _planar_twist(values: Sequence[float]) -> np.ndarray:
+    """(v_x, v_y, omega) of the six Twist components, all of which must be finite."""
+    if not all(map(math.isfinite, values)):
+        raise MessageError("non-finite field(s): " + ", ".join(_nonfinite(values, _TWIST_FIELDS)))
+    return np.array([values[0], values[1], values[5]], dtype=np.float64)
+
+
+_TWIST6 = struct.Struct("<6d")
+
+
+def twist_from_cdr(data: bytes) -> np.ndarray:
+    """:func:`twist_to_array` of a serialized geometry_msgs/Twist (``raw=True`` bytes).
+
+    A Twist is six doubles after the 4-byte CDR encapsulation header; reading them directly
+    skips building three Python message objects per message, which is most of the cost of a
+    1 kHz ``cmd_vel``. Any other encapsulation falls back to ``deserialize_message``.
+
+    Raises
+    ------
+    MessageError
+        Not a Twist, or a non-finite field (named).
+    """
+    if len(data) == 4 + _TWIST6.size and bytes(data[:2]) == _CDR_LE:
+        return _planar_twist(_TWIST6.unpack_from(data, 4))
+    from rclpy.serialization import deserialize_message
+
+    try:
+        msg = deserialize_message(bytes(data), Twist)
+    except Exception as exc:  # noqa: BLE001 - rclpy raises several types for bad bytes
+        raise MessageError(f"not a geometry_msgs/Twist ({len(data)} bytes): {exc}") from None
+    return twist_to_array(msg)
 
 
 def array_to_twist(twist_body: np.ndarray, out: Twist | None = None) -> Twist:
@@ -325,7 +356,6 @@ def odometry_to_arrays(msg: Odometry) -> tuple[np.ndarray, np.ndarray]:
     )
 
 
-_CDR_LE = b"\x00\x01"  # encapsulation of little-endian plain CDR (what rmw_fastrtps writes)
 _UINT32 = struct.Struct("<I")
 _POSE7 = struct.Struct("<7d")
 

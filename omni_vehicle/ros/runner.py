@@ -67,11 +67,15 @@ def run_node(factory: Callable[[], object], args: list[str] | None = None) -> in
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
+    from rclpy.task import Future
 
     stop = threading.Event()
+    stopped = Future()  # completes on the signal: the executor returns even if always busy
 
     def on_signal(signum, frame):  # runs in the main thread, between two bytecodes
         stop.set()
+        if not stopped.done():
+            stopped.set_result(signum)
 
     previous = {}
     try:
@@ -95,10 +99,14 @@ def run_node(factory: Callable[[], object], args: list[str] | None = None) -> in
             return 2
         try:
             executor.add_node(node)
-            # spin_once in a loop rather than spin(): rclpy 7.1.6's EventsExecutor.spin() does
-            # not run timers, and the loop checks the stop flag.
+            # Spin until the signal's future rather than spin(): rclpy 7.1.6's
+            # EventsExecutor.spin() does not run timers. This stays in the executor (C++ for
+            # the EventsExecutor) however many callbacks it runs, where a spin_once per
+            # callback would cost a round trip through Python each time; the signal handler
+            # runs in the next Python callback and completes the future (the 0.1 s timeout
+            # covers an idle executor).
             while not stop.is_set() and rclpy.ok(context=node.context):
-                executor.spin_once(timeout_sec=0.1)
+                executor.spin_until_future_complete(stopped, timeout_sec=0.1)
         except (ExternalShutdownException, KeyboardInterrupt):
             pass
         finally:

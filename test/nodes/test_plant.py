@@ -462,3 +462,55 @@ def test_real_time_pacing_never_runs_ahead_of_the_wall_clock(ros_context, execut
     spin_for(executor, 0.2)
     elapsed = time.monotonic() - start
     assert plant.sim_time_ns * 1e-9 <= 5.0 * elapsed + 0.01
+
+
+class _FakeSteady:
+    """Stands in for the plant's steady clock: ``now()`` returns the time set by the test."""
+
+    def __init__(self):
+        self.ns = 0
+
+    def now(self):
+        class _T:
+            nanoseconds = self.ns
+
+        return _T()
+
+
+def test_real_time_schedule_is_the_timer_grid_and_only_a_missed_grid_point_is_an_overrun(
+    ros_context,
+):
+    """The schedule follows the timer's grid (from its start), not the first call's lateness.
+
+    The timer is driven by hand with a fake steady clock (the node is not spun), so the test
+    states times exactly: grid points every 10 ms from the anchor.
+    """
+    plant = PlantNode(context=ros_context, parameter_overrides=_params({"real_time_factor": 1.0}))
+    try:
+        clock = _FakeSteady()
+        plant._steady = clock
+        plant._timer_anchor_ns = 0
+        assert plant._wall_period_ns == 10_000_000
+        ms = 1_000_000
+
+        def call_at(t_ms):
+            clock.ns = int(t_ms * ms)
+            plant._on_realtime_timer()
+            return plant.sim_time_ns // (10 * ms), plant.step_overruns
+
+        # The first call comes 9 ms late after grid point 1: the schedule starts at that point.
+        assert call_at(19.0) == (0, 0)
+        # Calls up to 9.9 ms late after each next grid point do one period each, no overrun
+        # (the old schedule, anchored at the late first call, counted these as overruns).
+        assert call_at(29.9) == (1, 0)
+        assert call_at(30.2) == (2, 0)
+        assert call_at(49.5) == (3, 0)  # grid point 40 passed, 9.5 ms ago
+        assert call_at(50.5) == (4, 0)
+        # A call after two grid points (60 and 70 ms) does two periods: one overrun.
+        assert call_at(70.5) == (6, 1)
+        # Nothing is due before the next grid point; the sim never runs ahead of the wall.
+        assert call_at(79.99) == (6, 1)
+        assert call_at(80.0) == (7, 1)
+        assert plant.lost_time_s == 0.0
+    finally:
+        plant.destroy_node()

@@ -331,3 +331,35 @@ def test_bad_parameters_fail_at_start_up_naming_the_rule(ros_context, tmp_path):
         RecorderNode(context=ros_context, parameter_overrides=[
             Parameter("exclude", value=["(unclosed"]), Parameter("output", value=str(tmp_path))])
     assert not list(tmp_path.iterdir())  # nothing created
+
+
+def test_wall_clock_log_time_is_the_dds_receive_time(executor, ros_context, tmp_path):
+    """On the wall clock a message's log time is when DDS received it, not when it was taken.
+
+    The messages are published while nothing spins, and only taken afterwards: each log time
+    lies between its publish time and the moment publishing ended, so it cannot be the take.
+    """
+    import time
+
+    import rclpy
+
+    recorder = RecorderNode(context=ros_context, parameter_overrides=[
+        Parameter("topics", value=["/cmd_vel"]),
+        Parameter("output", value=str(tmp_path / "bag")),
+        Parameter("discovery_period_s", value=0.05),
+    ])
+    source = rclpy.create_node("receive_time_source", context=ros_context)
+    pub = source.create_publisher(Twist, "/cmd_vel", 100)
+    executor.add_node(recorder)
+    executor.add_node(source)
+    spin_until(executor, lambda: pub.get_subscription_count() >= 1
+               and "/cmd_vel" in recorder.recorded_topics, 15.0, "the recorder to subscribe")
+    for i in range(10):
+        pub.publish(make_message("/cmd_vel", i))
+    published_by = time.time_ns()
+    spin_until(executor, lambda: recorder.writer.message_count >= 10, 15.0, "10 messages")
+    recorder.close()
+    messages = list(BagReader(tmp_path / "bag").messages())
+    assert len(messages) == 10
+    for m in messages:
+        assert m.publish_time_ns <= m.log_time_ns <= published_by

@@ -29,6 +29,7 @@ from omni_vehicle.ros.conversions import (
     status_values,
     traction_from_msg,
     traction_msg,
+    twist_from_cdr,
     twist_to_array,
     wrench_to_array,
 )
@@ -169,6 +170,32 @@ def test_odometry_pose_from_bad_cdr_bytes_is_a_message_error():
     for bad in (b"", data[:40], data[:12] + b"\xff\xff\xff\x7f" + data[16:]):
         with pytest.raises(MessageError, match="not a nav_msgs/Odometry"):
             odometry_pose_from_cdr(bad)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=6, max_size=6))
+def test_twist_read_from_cdr_bytes_equals_the_message_path(values):
+    """The kinematics node's raw cmd_vel path accepts and rejects exactly what the other does."""
+    from rclpy.serialization import serialize_message
+
+    msg = Twist()
+    (msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.x, msg.angular.y,
+     msg.angular.z) = values
+    data = serialize_message(msg)
+    try:
+        expected = twist_to_array(msg)
+    except MessageError as exc:
+        with pytest.raises(MessageError) as raised:
+            twist_from_cdr(data)
+        assert str(raised.value) == str(exc)
+    else:
+        np.testing.assert_array_equal(twist_from_cdr(data), expected)
+
+
+def test_twist_from_bytes_that_are_not_a_twist_is_a_message_error():
+    for bad in (b"", b"\x00\x01\x00\x00" + bytes(20)):
+        with pytest.raises(MessageError, match="not a geometry_msgs/Twist"):
+            twist_from_cdr(bad)
 
 
 def test_traction_layout_is_labelled_pod_by_field():
