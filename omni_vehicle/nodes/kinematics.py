@@ -427,9 +427,11 @@ class KinematicsNode(Node):
             "joint_states_received": self._beta is not None,
             "joint_states_stale": self._beta_stale,
             "command_received": self._cmd is not None,
-            "command_age_s": (now.nanoseconds - self._cmd_time_ns) * 1e-9
-            if self._cmd is not None
-            else float("nan"),
+            "command_age_s": float("nan")
+            if self._cmd is None
+            else 0.0
+            if self._cmd_pending
+            else (now.nanoseconds - self._cmd_time_ns) * 1e-9,
             "timed_out": self._timed_out,
             "limit_scale": self._last.scale if self._last is not None else 1.0,
             "limiting": self._last.limiting if self._last is not None else "none",

@@ -331,9 +331,6 @@ class RecorderNode(Node):
         self._start_s = time.monotonic()
         self._warned_missing = False
         self._drain_enabled = True
-        # Wall-clock nodes stamp messages with their DDS receive time (exact whatever the
-        # recorder's scheduling delay); a sim-time node uses its clock at the take.
-        self._wall_log_time = not self.get_parameter("use_sim_time").value
         # Flushing and discovery run on wall time: with use_sim_time the node clock may stand
         # still (no /clock yet, paused simulation) while topics appear and data must reach disk.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -421,7 +418,7 @@ class RecorderNode(Node):
             return
         try:
             received_ns = info.get("received_timestamp") if isinstance(info, dict) else None
-            if self._wall_log_time and received_ns:
+            if received_ns and self._wall_log_time:
                 log_time_ns = received_ns  # the DDS receive time, on the system clock
             else:
                 log_time_ns = self.get_clock().now().nanoseconds
@@ -432,6 +429,12 @@ class RecorderNode(Node):
         except Exception as err:  # noqa: BLE001 - a subscription callback never raises
             self.get_logger().error(f"dropping a message on {topic}: {err}",
                                     throttle_duration_sec=5.0)
+
+    @property
+    def _wall_log_time(self) -> bool:
+        """True on the wall clock: messages carry their DDS receive time (exact whatever the
+        recorder's scheduling delay); on sim time the log time is the clock at the take."""
+        return not self.get_clock().ros_time_is_active
 
     @property
     def batch_period_s(self) -> float:
