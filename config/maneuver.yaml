@@ -12,4 +12,5 @@
     odom_timeout_s: 0.5        # older odom -> open-loop heading for world-frame segments
     start_delay_s: 0.0         # zero twist for this long after the clock starts
     hold_s: 0.5                # zero twist after the last segment before `done`
+    wait_for_subscribers: 0    # start the scenario once cmd_vel has this many subscribers
     exit_when_done: true       # main() returns 0 once done

@@ -51,6 +51,29 @@ def test_demo_runs_end_to_end_and_is_deterministic(tmp_path):
     n = min(len(stamps_a), len(stamps_b))
     np.testing.assert_array_equal(stamps_a[:n], stamps_b[:n])
     np.testing.assert_array_equal(poses_a[:n], poses_b[:n])
+    # The report's time base (log time = sim time at DDS receipt) repeats too, so the two
+    # runs' analyses agree number for number.
+    from omni_vehicle.bag import BagReader
+    from omni_vehicle.report.analysis import analyse
+    from omni_vehicle.report.loader import load_run
+
+    def log_times(bag_dir):
+        times = {}
+        for m in BagReader(bag_dir).messages():
+            times.setdefault(m.topic, []).append(m.log_time_ns)
+        return times
+
+    times_a, times_b = log_times(first.bag_dir), log_times(second.bag_dir)
+    assert set(times_a) == set(times_b) and len(times_a) >= 6
+    for topic, t in times_a.items():
+        k = min(len(t), len(times_b[topic]))
+        assert k > 0.9 * len(t), topic
+        assert t[:k] == times_b[topic][:k], f"log times of {topic} differ between the runs"
+    summary_a = analyse(load_run(first.bag_dir)).summary
+    summary_b = analyse(load_run(second.bag_dir)).summary
+    assert summary_a["motors"] == summary_b["motors"]
+    assert summary_a["tracking"] == summary_b["tracking"]
+    assert summary_a["traction"] == summary_b["traction"]
 
 
 def test_demo_cli_refuses_an_existing_output(tmp_path):

@@ -32,7 +32,7 @@ import sys
 import rclpy
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -135,6 +135,18 @@ PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
             read_only=True,
         ),
     ),
+    "wait_for_subscribers": (
+        0,
+        ParameterDescriptor(
+            type=ParameterType.PARAMETER_INTEGER,
+            description="The scenario clock starts only once cmd_vel has at least this many "
+            "matched subscriptions (zero twist until then, said once): across processes DDS "
+            "discovery can take longer than start_delay_s, and a scenario started before the "
+            "controller hears it loses its first segment. 0 = start with the clock.",
+            integer_range=[IntegerRange(from_value=0, to_value=100, step=1)],
+            read_only=True,
+        ),
+    ),
     "exit_when_done": (
         True,
         ParameterDescriptor(
@@ -183,6 +195,8 @@ class ManeuverNode(Node):
         self._start_delay_s = float(p["start_delay_s"])
         self._hold_s = float(p["hold_s"])
         self.exit_when_done = bool(p["exit_when_done"])
+        self._wait_for_subscribers = int(p["wait_for_subscribers"])
+        self._said_waiting = False
 
         self._t0: Time | None = None  # clock time of scenario t = -start_delay_s
         self._theta0 = 0.0
@@ -296,6 +310,15 @@ class ManeuverNode(Node):
     def _tick(self) -> None:
         now = self.get_clock().now()
         if now.nanoseconds == 0:  # sim time before the first /clock: not started yet
+            return
+        if self._t0 is None and self._pub.get_subscription_count() < self._wait_for_subscribers:
+            if not self._said_waiting:
+                self._said_waiting = True
+                self.get_logger().info(
+                    f"waiting for {self._wait_for_subscribers} subscriber(s) on cmd_vel before "
+                    f"the scenario starts ({self._pub.get_subscription_count()} so far)"
+                )
+            self._publish((0.0, 0.0, 0.0), now)
             return
         if self._t0 is None:
             self._t0 = now

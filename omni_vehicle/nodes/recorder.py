@@ -2,9 +2,11 @@
 
 Raw subscriptions hand the serialized CDR bytes to :class:`omni_vehicle.bag.BagWriter` unchanged;
 the log time of each message is its receive time: the DDS receive stamp (system clock) on the
-wall clock, the node clock when the message is taken with ``use_sim_time``. The publish time is
-the writer's source stamp. The recorder process takes what has queued on all topics at once and
-then waits ``batch_period_s`` (wall clock only), so a flood costs one wake-up per batch.
+wall clock; with ``use_sim_time`` the sim time at that receipt, i.e. the value of the last
+``/clock`` received before the message (a raw ``/clock`` subscription of the recorder gives the
+clock's receipts), so log times do not depend on when the recorder got to run. The publish time
+is the writer's source stamp. The recorder process takes what has queued on all topics at once
+and then waits ``batch_period_s``, so a flood costs one wake-up per batch.
 Each topic is subscribed with a QoS every publisher matches (reliable and
 transient local only where all publishers offer them, as rosbag2 does). With ``topics`` empty,
 every topic in the graph is recorded and the graph is polled every ``discovery_period_s`` for
@@ -19,6 +21,7 @@ Usage::
 
 from __future__ import annotations
 
+import bisect
 import importlib
 import re
 import signal
@@ -49,13 +52,17 @@ from rclpy.qos import (
 )
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
+from rosgraph_msgs.msg import Clock as ClockMsg
 
 from omni_vehicle.bag import BagError, BagWriter, qos_profile, type_description_hash
 from omni_vehicle.bag.qos import adapt_request_to_offers
 from omni_vehicle.bag.writer import COMPRESSIONS, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD_S
+from omni_vehicle.ros.conversions import MessageError, clock_ns_from_cdr
 
-# Most queued messages taken in one subscription callback (see RecorderNode._drain).
+# Most queued messages taken in one subscription callback (see RecorderNode._drain_all).
 _DRAIN_LIMIT = 500
+# /clock receipts kept to date messages with (sim time at receipt, see RecorderNode._sim_at).
+_CLOCK_HISTORY_S = 30.0
 
 
 @dataclass(frozen=True)
@@ -193,10 +200,9 @@ def declare_recorder_parameters(node: Node) -> RecorderConfig:
         "batch_period_s": (
             0.005,
             _descriptor(
-                "Recorder process on the wall clock: s it waits after taking messages before "
-                "it takes the next ones, so a 1 kHz topic costs one wake-up per period instead "
-                "of one per message (log times are the DDS receive stamps either way). 0 wakes "
-                "per message. Ignored with use_sim_time (log time = sim clock at the take).",
+                "Recorder process: s it waits after taking messages before it takes the next "
+                "ones, so a 1 kHz topic costs one wake-up per period instead of one per message "
+                "(log times are those of the DDS receipt either way). 0 wakes per message.",
                 ParameterType.PARAMETER_DOUBLE,
                 floating_point_range=[FloatingPointRange(from_value=0.0, to_value=0.1)],
             ),
@@ -333,6 +339,25 @@ class RecorderNode(Node):
         self._drain_enabled = True
         # Flushing and discovery run on wall time: with use_sim_time the node clock may stand
         # still (no /clock yet, paused simulation) while topics appear and data must reach disk.
+        # Sim time: a message's log time is the sim time at its DDS receipt, the value of the
+        # last /clock received before it (exact and repeatable, whatever the recorder's own
+        # scheduling delay). The clock's receipts come from a raw subscription of our own.
+        self._clock_wall: list[int] = []  # DDS receive times (system clock, ns) of /clock
+        self._clock_sim: list[int] = []  # their values (sim time, ns)
+        self._clock_known_ns = 0  # every /clock received before this is in the lists
+        self._clock_sub = None
+        if self.get_clock().ros_time_is_active:
+            self._clock_sub = self.create_subscription(
+                ClockMsg,
+                "/clock",
+                self._on_clock,
+                QoSProfile(
+                    history=HistoryPolicy.KEEP_LAST,
+                    depth=self.config.qos_depth,
+                    reliability=ReliabilityPolicy.BEST_EFFORT,
+                ),
+                raw=True,
+            )
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._flush_timer = self.create_timer(self.config.flush_period_s, self._on_flush_timer,
                                               clock=steady)
@@ -418,10 +443,12 @@ class RecorderNode(Node):
             return
         try:
             received_ns = info.get("received_timestamp") if isinstance(info, dict) else None
-            if received_ns and self._wall_log_time:
+            if not received_ns:
+                log_time_ns = self.get_clock().now().nanoseconds
+            elif self._wall_log_time:
                 log_time_ns = received_ns  # the DDS receive time, on the system clock
             else:
-                log_time_ns = self.get_clock().now().nanoseconds
+                log_time_ns = self._sim_at(topic, data, received_ns)
             publish_time_ns = info.get("source_timestamp") if isinstance(info, dict) else None
             self.writer.write(topic, data, log_time_ns, publish_time_ns)
         except BagError as err:
@@ -430,16 +457,78 @@ class RecorderNode(Node):
             self.get_logger().error(f"dropping a message on {topic}: {err}",
                                     throttle_duration_sec=5.0)
 
+    # ------------------------------------------------------------------ sim time at receipt
+    def _on_clock(self, data: bytes, info: Any) -> None:
+        self._add_clock(data, info)
+        self._drain_clock()
+
+    def _add_clock(self, data: bytes, info: Any) -> None:
+        received_ns = info.get("received_timestamp") if isinstance(info, dict) else None
+        try:
+            sim_ns = clock_ns_from_cdr(data)
+        except MessageError as err:
+            self.get_logger().warning(f"/clock ignored: {err}", throttle_duration_sec=5.0)
+            return
+        if not received_ns:
+            return
+        if not self._clock_wall or received_ns >= self._clock_wall[-1]:
+            self._clock_wall.append(received_ns)
+            self._clock_sim.append(sim_ns)
+        else:  # several clock publishers: keep receipt order
+            k = bisect.bisect_right(self._clock_wall, received_ns)
+            self._clock_wall.insert(k, received_ns)
+            self._clock_sim.insert(k, sim_ns)
+        horizon = received_ns - int(_CLOCK_HISTORY_S * 1e9)
+        if self._clock_wall[0] < horizon - int(_CLOCK_HISTORY_S * 1e9):
+            k = bisect.bisect_left(self._clock_wall, horizon)
+            del self._clock_wall[:k], self._clock_sim[:k]
+
+    def _drain_clock(self) -> None:
+        """Take every queued /clock; afterwards all received before the call are known."""
+        if self._clock_sub is None:
+            return
+        started_ns = time.time_ns()
+        handle = self._clock_sub.handle
+        try:
+            while True:
+                with handle:
+                    taken = handle.take_message(self._clock_sub.msg_type, True)
+                if taken is None:
+                    break
+                self._add_clock(taken[0], taken[1])
+        except Exception as err:  # noqa: BLE001 - rclpy internals changed: the executor takes
+            self.get_logger().warning(f"/clock draining failed ({err})", throttle_duration_sec=5.0)
+            return
+        self._clock_known_ns = started_ns
+
+    def _sim_at(self, topic: str, data: bytes, received_ns: int) -> int:
+        """Sim time when DDS received a message: the last /clock received before it."""
+        if topic == self.resolve_topic_name("/clock"):
+            try:
+                return clock_ns_from_cdr(data)  # a recorded clock is logged at its own time
+            except MessageError:
+                pass
+        if received_ns > self._clock_known_ns:
+            self._drain_clock()  # a /clock may have arrived just before this message
+        k = bisect.bisect_right(self._clock_wall, received_ns)
+        if k > 0:
+            return self._clock_sim[k - 1]
+        if not self._clock_sim:
+            return self.get_clock().now().nanoseconds  # no /clock seen by our subscription yet
+        # Received before the first /clock the recorder saw: the recording's time starts with
+        # its clock, so such messages are logged at that first clock.
+        return self._clock_sim[0]
+
     @property
     def _wall_log_time(self) -> bool:
         """True on the wall clock: messages carry their DDS receive time (exact whatever the
-        recorder's scheduling delay); on sim time the log time is the clock at the take."""
+        recorder's scheduling delay); on sim time, the sim time at that receipt."""
         return not self.get_clock().ros_time_is_active
 
     @property
     def batch_period_s(self) -> float:
-        """Wait of the recorder process after a take (0 with use_sim_time); see the parameter."""
-        return self.config.batch_period_s if self._wall_log_time else 0.0
+        """Wait of the recorder process after a take; see the parameter."""
+        return self.config.batch_period_s
 
     def _drain_all(self) -> None:
         """Take the messages already queued on every topic without going back to the executor.

@@ -6,10 +6,16 @@ Topics that are absent are listed in :attr:`RunData.missing` and their field is 
 messages that cannot be decoded or fail validation are skipped and counted in
 :attr:`RunData.skipped`.
 
-Time base: every series uses the bag's log time (the recorder's receive time on its node clock,
-so sim time in a sim-time run), in seconds from :attr:`RunData.t0_ns`, the earliest log time
-among the loaded topics. Header stamps are not used: ``Twist`` and ``Float64MultiArray`` have
-none, and one clock for all topics keeps the series comparable.
+Time base: seconds from :attr:`RunData.t0_ns`, the earliest time among the loaded topics, on the
+recording's clock. A topic whose messages carry a header (joint states, setpoints, odometry,
+TwistStamped commands, diagnostics) uses the header stamps when they are on that clock (their
+median distance to the log times is under :data:`STAMP_AGREEMENT_S`; a bag recorded from a
+replay of an older run keeps its old stamps and falls back to log time); the others (``Twist``,
+``Float64MultiArray``) use the bag's log time, the receive time (the sim time at receipt in a
+sim-time run). Header stamps say which period a message belongs to: the plant publishes a
+period's outputs just before it advances ``/clock`` to it, so their log time is one period
+earlier, while a command published on the new clock is logged at it.
+:attr:`RunData.time_sources` says which was used for each topic.
 
 Topics are matched by their last name component, so namespaced recordings
 (``/robot1/joint_states``) load too; when several match, the shortest name wins.
@@ -25,6 +31,10 @@ import numpy as np
 
 from omni_vehicle.bag import BagReader
 from omni_vehicle.interfaces import TRACTION_FIELDS
+
+#: Largest median |header stamp - log time| for which a topic's stamps count as being on the
+#: recording's clock, s.
+STAMP_AGREEMENT_S = 1.0
 
 #: Logical topic names the loader knows (relative names of docs/DESIGN.md; ``diagnostics`` is
 #: the absolute ``/diagnostics``).
@@ -166,6 +176,8 @@ class RunData:
         Logical names from :data:`TOPICS` that have no usable messages.
     skipped : dict of str to int
         Logical name -> messages that could not be decoded or were invalid.
+    time_sources : dict of str to str
+        Logical name -> ``"header"`` or ``"log"``: where the topic's times come from.
     cmd_vel, cmd_vel_limited : TwistSeries or None
     pod_setpoints, joint_states : JointSeries or None
     odom : OdomSeries or None
@@ -178,6 +190,7 @@ class RunData:
     topics: dict[str, str] = field(default_factory=dict)
     missing: list[str] = field(default_factory=list)
     skipped: dict[str, int] = field(default_factory=dict)
+    time_sources: dict[str, str] = field(default_factory=dict)
     cmd_vel: TwistSeries | None = None
     cmd_vel_limited: TwistSeries | None = None
     pod_setpoints: JointSeries | None = None
@@ -266,6 +279,23 @@ def _joint_series(t: list[float], msgs: list) -> JointSeries:
     return JointSeries(np.asarray(t), tuple(names), **arrays)
 
 
+def _on_header_stamps(items: list[tuple[int, object]]) -> tuple[list[tuple[int, object]], str]:
+    """``items`` (log time, message) re-timed by header stamp when those are on the bag's clock.
+
+    Returns the items (sorted by the chosen time) and ``"header"`` or ``"log"``.
+    """
+    if not items or not all(hasattr(m, "header") for _, m in items):
+        return items, "log"
+    stamped = [
+        (m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, m) for _, m in items
+    ]
+    offsets = np.abs([t_h - t_log for (t_h, _), (t_log, _) in zip(stamped, items, strict=True)])
+    if not np.median(offsets) <= STAMP_AGREEMENT_S * 1e9:
+        return items, "log"
+    stamped.sort(key=lambda item: item[0])  # stable: equal stamps keep their recorded order
+    return stamped, "header"
+
+
 def load_run(path: str | Path, topics: tuple[str, ...] | list[str] | None = None) -> RunData:
     """Read a bag into :class:`RunData`.
 
@@ -319,9 +349,13 @@ def load_run(path: str | Path, topics: tuple[str, ...] | list[str] | None = None
         except Exception:  # undecodable bytes: skip, count, report
             skipped[logical] += 1
 
+    time_sources = {}
+    for logical, items in raw.items():
+        raw[logical], time_sources[logical] = _on_header_stamps(items)
     starts = [msgs[0][0] for msgs in raw.values() if msgs]
     t0_ns = min(starts) if starts else 0
-    run = RunData(bag_path=Path(path), t0_ns=t0_ns, topics=dict(topics), skipped=skipped)
+    run = RunData(bag_path=Path(path), t0_ns=t0_ns, topics=dict(topics), skipped=skipped,
+                  time_sources=time_sources)
 
     def times(items) -> list[float]:
         return [(t - t0_ns) * 1e-9 for t, _ in items]

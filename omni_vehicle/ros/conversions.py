@@ -56,6 +56,29 @@ def ns_to_stamp(t_ns: int) -> TimeMsg:
     return TimeMsg(sec=sec, nanosec=nanosec)
 
 
+_TIME = struct.Struct("<iI")
+
+
+def clock_ns_from_cdr(data: bytes) -> int:
+    """The time of a serialized rosgraph_msgs/Clock (``raw=True`` bytes), integer ns.
+
+    Raises
+    ------
+    MessageError
+        The bytes are not a Clock message.
+    """
+    if len(data) == 4 + _TIME.size and bytes(data[:2]) == b"\x00\x01":
+        sec, nanosec = _TIME.unpack_from(data, 4)
+        return sec * 1_000_000_000 + nanosec
+    from rclpy.serialization import deserialize_message
+    from rosgraph_msgs.msg import Clock
+
+    try:
+        return stamp_to_ns(deserialize_message(bytes(data), Clock).clock)
+    except Exception as exc:  # noqa: BLE001 - rclpy raises several types for bad bytes
+        raise MessageError(f"not a rosgraph_msgs/Clock ({len(data)} bytes): {exc}") from None
+
+
 # --------------------------------------------------------------------------------------------
 # JointState <-> arrays
 # --------------------------------------------------------------------------------------------

@@ -137,6 +137,25 @@ def test_start_delay_publishes_zero_first(ros_context, executor):
     assert [_twist(m) for m in rig.received] == [(0.0, 0.0, 0.0)] * 2 + [(0.2, 0.0, 0.0)]
 
 
+def test_scenario_waits_for_its_subscribers_before_it_starts(ros_context, executor):
+    """With wait_for_subscribers 2, the clock runs but the scenario starts at the second one."""
+    from geometry_msgs.msg import TwistStamped
+
+    sc = Scenario((Segment(duration_s=1.0, twist=(0.2, 0.0, 0.0)),))
+    rig = _Rig(ros_context, executor, sc, wait_for_subscribers=2)  # the rig's probe is one
+    rig.tick(START_NS)
+    rig.tick(START_NS + DT_NS)
+    assert not rig.node.started
+    assert [_twist(m) for m in rig.received] == [(0.0, 0.0, 0.0)] * 2
+    second = rig.driver.create_subscription(TwistStamped, "cmd_vel", lambda m: None, 10)
+    spin_until(executor, lambda: rig.node._pub.get_subscription_count() >= 2,
+               what="the second subscriber")
+    rig.tick(START_NS + 2 * DT_NS)
+    assert rig.node.started and rig.node.start_time.nanoseconds == START_NS + 2 * DT_NS
+    assert _twist(rig.received[-1]) == (0.2, 0.0, 0.0)
+    rig.driver.destroy_subscription(second)
+
+
 def test_bad_heading_source_fails_at_start_up(ros_context):
     from rclpy.parameter import Parameter
 

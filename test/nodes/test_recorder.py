@@ -247,6 +247,47 @@ def test_log_time_is_sim_time_with_use_sim_time(executor, ros_context, tmp_path)
     assert msg.log_time_ns == sim_ns
 
 
+def test_sim_time_log_time_is_the_clock_at_receipt_not_at_the_take(executor, ros_context,
+                                                                    tmp_path):
+    """Messages published between two /clock ticks, all taken later, carry the tick before them.
+
+    Nothing spins while the clocks and commands are published, so a log time taken from the
+    node clock at the take would be the last tick (50 s) for every message.
+    """
+    import rclpy
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+
+    bag_dir = tmp_path / "sim_receipt"
+    recorder = RecorderNode(context=ros_context, parameter_overrides=[
+        Parameter("use_sim_time", value=True), Parameter("topics", value=["/cmd_vel"]),
+        Parameter("output", value=str(bag_dir)), Parameter("discovery_period_s", value=0.05)])
+    source = rclpy.create_node("sim_receipt_source", context=ros_context)
+    clock_pub = source.create_publisher(Clock, "/clock", 10)
+    cmd_pub = source.create_publisher(Twist, "/cmd_vel", 100)
+    executor.add_node(recorder)
+    executor.add_node(source)
+
+    def ready() -> bool:
+        clock_pub.publish(Clock(clock=Time(sec=1)))
+        return (recorder.get_clock().now().nanoseconds == 10**9
+                and "/cmd_vel" in recorder.recorded_topics
+                and recorder._recorded["/cmd_vel"].get_publisher_count() >= 1)
+
+    spin_until(executor, ready, 15.0, "the recorder to follow /clock and subscribe")
+    expected = []
+    for tick in (10, 20, 30, 40, 50):
+        clock_pub.publish(Clock(clock=Time(sec=tick)))
+        for _ in range(3):
+            cmd_pub.publish(make_message("/cmd_vel", len(expected)))
+            expected.append(tick * 10**9)
+    spin_until(executor, lambda: recorder.writer.message_count >= len(expected), 10.0,
+               f"{len(expected)} messages")
+    recorder.close()
+    messages = list(BagReader(bag_dir).messages())
+    assert [m.log_time_ns for m in messages] == expected
+
+
 class FullDisk(io.RawIOBase):
     """A file that takes ``capacity`` bytes, then fails with ENOSPC like a full disk."""
 

@@ -85,3 +85,42 @@ def test_topics_match_by_last_name_component_and_type():
     }
     got = match_topics(recorded)
     assert got == {"joint_states": "/robot/joint_states", "odom": "/odom", "cmd_vel": "/cmd_vel"}
+
+
+def _joint_states(stamps_ns):
+    from sensor_msgs.msg import JointState
+
+    msgs = []
+    for t in stamps_ns:
+        m = JointState()
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(t), 10**9)
+        msgs.append(m)
+    return msgs
+
+
+def test_header_stamps_are_the_time_base_when_they_are_on_the_bag_clock():
+    from omni_vehicle.report.loader import _on_header_stamps
+
+    period = 10_000_000
+    stamps = [5 * 10**9 + k * period for k in range(50)]
+    # Logged one period early and with a jitter (the plant publishes before /clock moves on).
+    logs = [t - period + (k % 3) * 1000 for k, t in enumerate(stamps)]
+    items, source = _on_header_stamps(list(zip(logs, _joint_states(stamps), strict=True)))
+    assert source == "header"
+    assert [t for t, _ in items] == stamps
+
+
+def test_old_header_stamps_fall_back_to_log_time():
+    """A bag recorded from a replay carries the old run's stamps: the log time is kept."""
+    from geometry_msgs.msg import Twist
+
+    from omni_vehicle.report.loader import _on_header_stamps
+
+    stamps = [1000 * 10**9 + k * 10_000_000 for k in range(20)]
+    logs = [7 * 10**9 + k * 10_000_000 for k in range(20)]
+    original = list(zip(logs, _joint_states(stamps), strict=True))
+    items, source = _on_header_stamps(original)
+    assert source == "log" and items == original
+    # Messages without a header always use the log time.
+    headerless = [(t, Twist()) for t in logs]
+    assert _on_header_stamps(headerless) == (headerless, "log")

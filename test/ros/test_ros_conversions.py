@@ -19,6 +19,7 @@ from omni_vehicle.ros.conversions import (
     array_to_twist,
     array_to_twist_stamped,
     array_to_wrench_stamped,
+    clock_ns_from_cdr,
     diagnostic_status,
     ns_to_stamp,
     odometry_msg,
@@ -196,6 +197,19 @@ def test_twist_from_bytes_that_are_not_a_twist_is_a_message_error():
     for bad in (b"", b"\x00\x01\x00\x00" + bytes(20)):
         with pytest.raises(MessageError, match="not a geometry_msgs/Twist"):
             twist_from_cdr(bad)
+
+
+@settings(max_examples=100, deadline=None)
+@given(sec=st.integers(0, 2**31 - 1), nanosec=st.integers(0, 999_999_999))
+def test_clock_read_from_cdr_bytes(sec, nanosec):
+    from builtin_interfaces.msg import Time
+    from rclpy.serialization import serialize_message
+    from rosgraph_msgs.msg import Clock
+
+    data = serialize_message(Clock(clock=Time(sec=sec, nanosec=nanosec)))
+    assert clock_ns_from_cdr(data) == sec * 10**9 + nanosec
+    with pytest.raises(MessageError, match="not a rosgraph_msgs/Clock"):
+        clock_ns_from_cdr(data[:6])
 
 
 def test_traction_layout_is_labelled_pod_by_field():

@@ -55,7 +55,7 @@ def test_suite_in_four_processes_completes_the_manoeuvre_into_a_complete_bag_and
             discovery_period_s=0.05))
         maneuver = suite.start("maneuver", node_command(
             "maneuver", NS, use_sim_time=True, scenario_file=scenario, start_delay_s=1.0,
-            hold_s=0.5))
+            hold_s=0.5, wait_for_subscribers=2))  # the recorder and the kinematics node
         suite.start("plant", node_command(
             "plant", NS, publish_clock=True, lockstep=True, real_time_factor=1.0,
             publish_rate_hz=100.0))
