@@ -177,6 +177,7 @@ def run_demo(
     from omni_vehicle.nodes.maneuver import ManeuverNode
     from omni_vehicle.nodes.plant import PlantNode
     from omni_vehicle.nodes.recorder import RecorderNode
+    from omni_vehicle.nodes.recorder import spin as recorder_spin
     from omni_vehicle.ros.runner import make_executor
     from omni_vehicle.scenario import Scenario
 
@@ -199,8 +200,8 @@ def run_demo(
     stop_recording = threading.Event()
 
     def spin_recorder() -> None:
-        while not stop_recording.is_set() and ctx.ok():
-            rec_ex.spin_once(timeout_sec=0.05)
+        recorder_spin(rec_ex, recorder, lambda: stop_recording.is_set() or not ctx.ok(),
+                      timeout_s=0.05)
 
     rec_thread = threading.Thread(target=spin_recorder, name="demo-recorder", daemon=True)
     nodes = []

@@ -27,6 +27,7 @@ import re
 import signal
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime
 from typing import Any
@@ -610,6 +611,24 @@ class RecorderNode(Node):
         super().destroy_node()
 
 
+def spin(executor, node: RecorderNode, should_stop: Callable[[], bool],
+         timeout_s: float = 0.1) -> None:
+    """Spin ``executor`` (with ``node`` in it) until ``should_stop()`` or recording stops.
+
+    After each pass that took messages it waits ``node.batch_period_s``, so the queues fill and
+    the next pass takes a batch: one wake-up per batch instead of one per message (log times
+    are those of the DDS receipt, so the wait costs no accuracy). The recorder process and the
+    demo's recorder thread both spin this way.
+    """
+    taken = node.writer.message_count
+    while not should_stop() and not node.stopped.done():
+        executor.spin_once(timeout_sec=timeout_s)
+        if node.writer.message_count != taken:
+            taken = node.writer.message_count
+            if node.batch_period_s > 0.0:
+                time.sleep(node.batch_period_s)
+
+
 def main(args: list[str] | None = None) -> int:
     """Run the recorder until SIGINT/SIGTERM/shutdown or a write error; return the exit status.
 
@@ -629,13 +648,7 @@ def main(args: list[str] | None = None) -> int:
         node = RecorderNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        taken = node.writer.message_count
-        while not stop_requested and not node.stopped.done():
-            executor.spin_once(timeout_sec=0.1)
-            if node.writer.message_count != taken:
-                taken = node.writer.message_count
-                if node.batch_period_s > 0.0:
-                    time.sleep(node.batch_period_s)  # let the queues fill: one wake per batch
+        spin(executor, node, lambda: bool(stop_requested))
         status = 1 if node.error else 0
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
