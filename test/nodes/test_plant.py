@@ -514,3 +514,27 @@ def test_real_time_schedule_is_the_timer_grid_and_only_a_missed_grid_point_is_an
         assert plant.lost_time_s == 0.0
     finally:
         plant.destroy_node()
+
+
+def test_unsubscribed_outputs_are_not_built_and_a_late_subscriber_gets_them(
+    ros_context, executor
+):
+    """odom, traction and /diagnostics go out only while subscribed; joint_states always."""
+    import rclpy
+
+    plant = _plant(ros_context, executor)
+    listener = rclpy.create_node("late_listener", context=ros_context)
+    executor.add_node(listener)
+    joint_states = []
+    listener.create_subscription(JointState, "joint_states", joint_states.append, 100)
+    spin_until(executor, lambda: len(joint_states) > 20, 30.0, "joint_states")
+    assert plant._odom_msg is None and plant._traction_msg is None  # never built
+
+    odom, traction = [], []
+    listener.create_subscription(Odometry, "odom", odom.append, 100)
+    listener.create_subscription(Float64MultiArray, "traction", traction.append, 100)
+    spin_until(executor, lambda: len(odom) > 5 and len(traction) > 5, 30.0, "odom and traction")
+    # What arrives is the current period's: odom stamped like the joint_states of its period.
+    stamps = {stamp_to_ns(m.header.stamp) for m in joint_states}
+    assert stamp_to_ns(odom[-1].header.stamp) in stamps
+    assert traction_from_msg(traction[-1]).shape == (4, len(TRACTION_FIELDS))
