@@ -8,7 +8,7 @@ PACKAGE = "omni_vehicle"
 
 # Executables that `ros2 run omni_vehicle <name>` finds in lib/omni_vehicle (setup.cfg puts
 # console scripts there), plus the umbrella CLI for users without ros2cli.
-NODES = ["kinematics", "plant", "recorder", "replay", "maneuver"]
+NODES = ["kinematics", "plant", "recorder", "replay", "maneuver", "vehicle"]
 CONSOLE_SCRIPTS = [f"{name} = {PACKAGE}.cli:{name}_main" for name in NODES]
 CONSOLE_SCRIPTS.append(f"omni-vehicle = {PACKAGE}.cli:main")
 

@@ -20,6 +20,7 @@ NODES = {
     "recorder": ("omni_vehicle.nodes.recorder", "record topics to a rosbag2 MCAP bag"),
     "replay": ("omni_vehicle.nodes.replay", "play a recorded bag back"),
     "maneuver": ("omni_vehicle.nodes.maneuver", "publish a scripted cmd_vel scenario"),
+    "vehicle": ("omni_vehicle.nodes.vehicle", "plant + kinematics in one process (fast runs)"),
 }
 TOOLS = {
     "demo": ("omni_vehicle.demo", "the paper's manoeuvre end to end: bag + report"),
@@ -74,6 +75,7 @@ plant_main = _node_entry("plant")
 recorder_main = _node_entry("recorder")
 replay_main = _node_entry("replay")
 maneuver_main = _node_entry("maneuver")
+vehicle_main = _node_entry("vehicle")
 
 if __name__ == "__main__":
     sys.exit(main())

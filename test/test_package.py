@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from harness import REPO, NodeProcess, spin_until
 
-EXECUTABLES = ["kinematics", "plant", "recorder", "replay", "maneuver", "omni-vehicle"]
+EXECUTABLES = ["kinematics", "plant", "recorder", "replay", "maneuver", "vehicle", "omni-vehicle"]
 
 
 @pytest.mark.parametrize(
@@ -35,8 +35,8 @@ def test_cli_help_lists_every_subcommand():
         capture_output=True, text=True, timeout=60, cwd=REPO,
     )
     assert out.returncode == 0
-    for name in ["kinematics", "plant", "recorder", "replay", "maneuver", "demo", "report",
-                 "bag", "bench"]:
+    for name in ["kinematics", "plant", "recorder", "replay", "maneuver", "vehicle", "demo",
+                 "report", "bag", "bench"]:
         assert f"  {name}" in out.stdout
 
 

@@ -50,7 +50,7 @@ def make_executor(context=None, kind: str | None = None):
 
 
 def run_node(factory: Callable[[], object], args: list[str] | None = None) -> int:
-    """Run the node built by ``factory()`` until SIGINT/SIGTERM; return the exit status.
+    """Run the node(s) built by ``factory()`` until SIGINT/SIGTERM; return the exit status.
 
     rclpy's own signal handler shuts the context down under a running callback (a busy plant
     is always in one), which then fails on its next publish and is logged as FATAL. Here the
@@ -60,7 +60,8 @@ def run_node(factory: Callable[[], object], args: list[str] | None = None) -> in
     Parameters
     ----------
     factory : callable
-        Builds the node (after ``rclpy.init``), e.g. the Node subclass itself.
+        Builds the node (after ``rclpy.init``), e.g. the Node subclass itself, or a list of
+        nodes to spin together in one executor (``omni_vehicle.nodes.vehicle``).
     args : list of str, optional
         Full argv, program name first; ROS arguments after ``--ros-args``.
     """
@@ -87,18 +88,22 @@ def run_node(factory: Callable[[], object], args: list[str] | None = None) -> in
     try:
         rclpy.init(args=args, signal_handler_options=options)
         try:
-            node = factory()
+            built = factory()
         except ConfigError as exc:
             print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
             return 2
+        nodes = list(built) if isinstance(built, (list, tuple)) else [built]
+        node = nodes[0]
         try:
             executor = make_executor(context=node.context)
         except ValueError as exc:
             print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
-            node.destroy_node()
+            for n in nodes:
+                n.destroy_node()
             return 2
         try:
-            executor.add_node(node)
+            for n in nodes:
+                executor.add_node(n)
             # Spin until the signal's future rather than spin(): rclpy 7.1.6's
             # EventsExecutor.spin() does not run timers. This stays in the executor (C++ for
             # the EventsExecutor) however many callbacks it runs, where a spin_once per
@@ -110,8 +115,9 @@ def run_node(factory: Callable[[], object], args: list[str] | None = None) -> in
         except (ExternalShutdownException, KeyboardInterrupt):
             pass
         finally:
-            executor.remove_node(node)
-            node.destroy_node()
+            for n in nodes:
+                executor.remove_node(n)
+                n.destroy_node()
             executor.shutdown()
         return 0
     finally:
