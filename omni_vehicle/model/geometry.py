@@ -150,7 +150,7 @@ def check_array(name: str, value, shape_tail: tuple[int, ...], *, batch: bool = 
     if not ok:
         want = f"{shape_tail}" + (f" or (B, {', '.join(map(str, shape_tail))})" if batch else "")
         raise ValueError(f"{name} must have shape {want}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{name} must be finite, got {arr!r}")
     return arr
 

@@ -88,6 +88,17 @@ class StepOutput:
         r = self._buf[..., stp.O_RESID, 0]
         return float(r) if r.ndim == 0 else r.copy()
 
+    def table(self, names: tuple[str, ...]) -> np.ndarray:
+        """Fields ``names`` side by side: shape (N, F) (or (B, N, F)), a new array.
+
+        One indexing operation where stacking F properties would cost F + 1 (the plant's
+        ``traction`` rows, every control period).
+        """
+        index = _FIELD_INDEX.get(names)
+        if index is None:
+            index = _FIELD_INDEX[names] = np.array([OUTPUT_FIELDS.index(f) for f in names])
+        return np.swapaxes(self._buf[..., index, :], -1, -2).copy()
+
     def as_dict(self) -> dict:
         """All fields as a dict (arrays are views of this output's private buffer)."""
         d = {"t_s": self.t_s}
@@ -98,6 +109,9 @@ class StepOutput:
 
     def __repr__(self) -> str:
         return f"StepOutput(t_s={self.t_s!r}, ...)"
+
+
+_FIELD_INDEX: dict[tuple[str, ...], np.ndarray] = {}
 
 
 def _field_property(k: int, name: str) -> property:

@@ -45,6 +45,8 @@ from omni_vehicle.ros.conversions import (
     array_to_twist_stamped,
     diagnostic_array,
     diagnostic_status,
+    joint_order,
+    joint_state_template,
     ns_to_stamp,
     stamp_to_ns,
     twist_from_cdr,
@@ -219,6 +221,11 @@ class KinematicsNode(Node):
         self._zeros = np.zeros(n)
         self._reported_rejections = 0
         self._setpoint_msg = None  # filled again every period (publish serialises it at once)
+        try:  # pod_setpoints as bytes filled into a template (see CdrTemplate)
+            self._setpoint_cdr = joint_state_template(self._layout.names, ("position", "velocity"))
+        except ValueError as exc:
+            self._setpoint_cdr = None
+            self.get_logger().warning(f"publishing message objects: {exc}")
 
         twist_type = TwistStamped if self._config.cmd_vel_stamped else Twist
         self._setpoint_pub = self.create_publisher(JointState, "pod_setpoints", 10)
@@ -340,12 +347,13 @@ class KinematicsNode(Node):
         except MessageError as exc:
             self._warnings.warn("joint_states", f"joint_states ignored: {exc}")
             return
+        stamp_ns = stamp_to_ns(msg.header.stamp)
         self._beta = beta
         self._beta_time_ns = self.get_clock().now().nanoseconds
         if self._beta_stale:
             self._beta_stale = False
             self.get_logger().info("joint_states resumed: following cmd_vel")
-        if self._tick is not None and stamp_to_ns(msg.header.stamp) == self._tick[0]:
+        if self._tick is not None and stamp_ns == self._tick[0]:
             # beta(t) arrived after the period stamped t was computed: compute it again with
             # the right beta (lockstep determinism; see module docstring).
             self._compute(*self._tick)
@@ -402,13 +410,20 @@ class KinematicsNode(Node):
         self._publish(stamp, cmd.twist_body, cmd.beta_dot, cmd.phi_dot, self._beta)
 
     def _publish(self, stamp, twist, beta_dot, phi_dot, beta) -> None:
-        self._setpoint_msg = self._layout.message(
-            stamp,
-            position=(beta, self._nan_wheels),
-            velocity=(beta_dot, phi_dot),
-            msg=self._setpoint_msg,
-        )
-        self._setpoint_pub.publish(self._setpoint_msg)
+        if self._setpoint_cdr is not None:  # serialized from a template: see CdrTemplate
+            self._setpoint_pub.publish(self._setpoint_cdr.encode(
+                stamp_to_ns(stamp),
+                position=joint_order(beta, self._nan_wheels),
+                velocity=joint_order(beta_dot, phi_dot),
+            ))
+        else:
+            self._setpoint_msg = self._layout.message(
+                stamp,
+                position=(beta, self._nan_wheels),
+                velocity=(beta_dot, phi_dot),
+                msg=self._setpoint_msg,
+            )
+            self._setpoint_pub.publish(self._setpoint_msg)
         if self._limited_pub.get_subscription_count() == 0:
             return  # nobody listens: not worth building (a subscriber is counted once matched)
         if self._config.cmd_vel_stamped:

@@ -83,8 +83,12 @@ from omni_vehicle.ros.conversions import (
     MessageError,
     diagnostic_array,
     diagnostic_status,
+    joint_order,
+    joint_state_template,
     ns_to_stamp,
+    odometry_blocks,
     odometry_msg,
+    odometry_template,
     stamp_to_ns,
     traction_msg,
     wrench_to_array,
@@ -394,6 +398,16 @@ class PlantNode(Node):
         )
         self._joint_msg = None
         self._odom_msg = None
+        # joint_states and odom are published as bytes filled into a template of the rmw's own
+        # serialization (CdrTemplate): the message objects cost more than the rest of a period.
+        try:
+            self._joint_cdr = joint_state_template(
+                self._layout.names, ("position", "velocity", "effort")
+            )
+            self._odom_cdr = odometry_template(cfg.odom_frame_id, cfg.base_frame_id)
+        except ValueError as exc:
+            self._joint_cdr = self._odom_cdr = None
+            self.get_logger().warning(f"publishing message objects: {exc}")
         self._traction_msg = None
         self._clock_msg = ClockMsg()
 
@@ -479,35 +493,30 @@ class PlantNode(Node):
     def _on_config(self, config: PlantConfig) -> None:
         self._config = config
 
-    # ---------------------------------------------------------------------------- stamps
-    def _stamp(self):
-        if self._config.publish_clock:
-            return ns_to_stamp(self._t_ns)
-        return self.get_clock().now().to_msg()
-
     # ---------------------------------------------------------------------------- inputs
     def _on_setpoints(self, msg: JointState) -> None:
         try:
             beta_dot, phi_dot = self._layout.read(msg, "velocity")
+            beta = None
+            if self._config.lockstep and len(msg.position):
+                beta, _ = self._layout.read(msg, "position", joints="steer", finite=False)
         except MessageError as exc:
             self._warnings.warn("pod_setpoints", f"pod_setpoints rejected: {exc}")
             return
+        self._on_setpoint_values(stamp_to_ns(msg.header.stamp), beta_dot, phi_dot, beta)
+
+    def _on_setpoint_values(self, stamp_ns: int, beta_dot, phi_dot, beta) -> None:
+        """Valid rate setpoints stamped ``stamp_ns``, computed for steering angles ``beta``."""
         if self._config.lockstep:
-            if stamp_to_ns(msg.header.stamp) != self._t_ns or self._released:
+            if stamp_ns != self._t_ns or self._released:
                 return
-            if len(msg.position):
-                try:
-                    beta, _ = self._layout.read(msg, "position", joints="steer", finite=False)
-                except MessageError as exc:
-                    self._warnings.warn("pod_setpoints", f"pod_setpoints rejected: {exc}")
-                    return
-                if not np.array_equal(beta, self._published_beta):
-                    return  # computed for an older beta: the kinematics sends it again
+            if beta is not None and not np.array_equal(beta, self._published_beta):
+                return  # computed for an older beta: the kinematics sends it again
             self._pending = ("velocity", beta_dot, phi_dot)
             self._release()
             return
         self._apply("velocity", beta_dot, phi_dot)
-        self._on_answer(stamp_to_ns(msg.header.stamp))
+        self._on_answer(stamp_ns)
 
     def _on_torques(self, msg: JointState) -> None:
         try:
@@ -720,7 +729,8 @@ class PlantNode(Node):
         # Outputs nobody subscribes to are not built (see the module docstring); joint_states
         # always is, since lockstep matches the setpoints against the beta it carries.
         state = self._sim.state
-        stamp = self._stamp()
+        stamp_ns = self._t_ns if self._config.publish_clock else self.get_clock().now().nanoseconds
+        stamp = ns_to_stamp(stamp_ns)
         n = self._n
         out = self._out
         beta = np.angle(np.exp(1j * state.beta))  # (-pi, pi]; exact for wrapped input
@@ -730,26 +740,39 @@ class PlantNode(Node):
         effort = (
             (out.tau_steer_Nm, out.tau_wheel_Nm) if out is not None else (self._zeros, self._zeros)
         )
-        self._joint_msg = self._layout.message(
-            stamp,
-            position=(beta, state.phi),
-            velocity=(u[3 : 3 + n], u[3 + n : 3 + 2 * n]),
-            effort=effort,
-            msg=self._joint_msg,
-        )
-        self._joint_pub.publish(self._joint_msg)
-        if self._odom_pub.get_subscription_count():
-            self._odom_msg = odometry_msg(
+        if self._joint_cdr is not None:  # serialized from a template: see CdrTemplate
+            self._joint_pub.publish(self._joint_cdr.encode(
+                stamp_ns,
+                position=joint_order(beta, state.phi),
+                velocity=joint_order(u[3 : 3 + n], u[3 + n : 3 + 2 * n]),
+                effort=joint_order(*effort),
+            ))
+        else:
+            self._joint_msg = self._layout.message(
                 stamp,
-                self._config.odom_frame_id,
-                self._config.base_frame_id,
-                state.pose_world,
-                u[0:3],
-                msg=self._odom_msg,
+                position=(beta, state.phi),
+                velocity=(u[3 : 3 + n], u[3 + n : 3 + 2 * n]),
+                effort=effort,
+                msg=self._joint_msg,
             )
-            self._odom_pub.publish(self._odom_msg)
+            self._joint_pub.publish(self._joint_msg)
+        if self._odom_pub.get_subscription_count():
+            if self._odom_cdr is not None:
+                self._odom_pub.publish(
+                    self._odom_cdr.encode(stamp_ns, **odometry_blocks(state.pose_world, u[0:3]))
+                )
+            else:
+                self._odom_msg = odometry_msg(
+                    stamp,
+                    self._config.odom_frame_id,
+                    self._config.base_frame_id,
+                    state.pose_world,
+                    u[0:3],
+                    msg=self._odom_msg,
+                )
+                self._odom_pub.publish(self._odom_msg)
         if out is not None:
-            table = np.stack([getattr(out, f) for f in TRACTION_FIELDS], axis=1)
+            table = out.table(TRACTION_FIELDS)
             if self._traction_pub.get_subscription_count():
                 self._traction_msg = traction_msg(table, msg=self._traction_msg)
                 self._traction_pub.publish(self._traction_msg)

@@ -89,6 +89,14 @@ def _double_array(values: np.ndarray) -> array.array:
     return out
 
 
+def joint_order(steer: np.ndarray, wheel: np.ndarray) -> np.ndarray:
+    """(N,) steer and (N,) wheel values in joint-name order (pod1_steer, pod1_wheel, ...)."""
+    out = np.empty(2 * len(steer))
+    out[0::2] = steer
+    out[1::2] = wheel
+    return out
+
+
 class JointLayout:
     """Index of the ``pod<i>_steer`` / ``pod<i>_wheel`` joints of N pods in a JointState.
 
@@ -201,10 +209,7 @@ class JointLayout:
             if pair is None:
                 setattr(msg, field, array.array("d"))
                 continue
-            flat = np.empty(2 * self.n_pods)
-            flat[0::2] = pair[0]
-            flat[1::2] = pair[1]
-            setattr(msg, field, _double_array(flat))
+            setattr(msg, field, _double_array(joint_order(*pair)))
         return msg
 
 
@@ -419,6 +424,132 @@ def odometry_pose_from_cdr(data: bytes) -> tuple[float, float, float]:
         raise MessageError(f"not a nav_msgs/Odometry message ({len(data)} bytes): {exc}") from None
     pose, _ = odometry_to_arrays(msg)
     return float(pose[0]), float(pose[1]), float(pose[2])
+
+
+# --------------------------------------------------------------------------------------------
+# Serialized messages of a fixed shape (raw publishing)
+# --------------------------------------------------------------------------------------------
+_STAMP_SENTINEL = (0x12345678, 0x1ABCDEF0)
+
+
+def _sentinels(count: int, block: int) -> np.ndarray:
+    """``count`` doubles no real message holds, distinct from every other block's."""
+    return -(np.arange(count, dtype=np.float64) + 1.0 + 1000.0 * block) * 1.2345678e-300
+
+
+class CdrTemplate:
+    """Bytes of one message shape, re-filled per message: publishing without message objects.
+
+    ``Publisher.publish(bytes)`` skips rclpy's conversion of a Python message into C (most of a
+    publish's cost, 8-13 us for a JointState or an Odometry here); building those bytes from
+    a template costs about a microsecond. The template is the rmw's own serialization of a
+    prototype whose variable fields hold sentinel values, so every offset is found, never
+    computed from alignment rules; the constructor checks a round trip through
+    ``deserialize_message`` and raises ``ValueError`` if anything does not match (callers then
+    publish messages instead).
+
+    Parameters
+    ----------
+    prototype : ROS message
+        The constant fields (names, frame ids, covariances) as they must be sent. Its
+        ``header.stamp`` is the stamp slot.
+    blocks : dict of str to (setter, int)
+        Name -> (function writing a sequence of doubles into the prototype, their count): each
+        block of doubles must be contiguous in the message (a float64[] field, or consecutive
+        float64 fields such as a Point followed by a Quaternion).
+    """
+
+    def __init__(self, prototype, blocks: dict):
+        from rclpy.serialization import deserialize_message, serialize_message
+
+        self._type = type(prototype)
+        prototype.header.stamp = TimeMsg(sec=_STAMP_SENTINEL[0], nanosec=_STAMP_SENTINEL[1])
+        for k, (setter, count) in enumerate(blocks.values()):
+            setter(prototype, _sentinels(count, k))
+        data = serialize_message(prototype)
+        self._template = bytes(data)
+        self._stamp_offset = self._find(struct.pack("<iI", *_STAMP_SENTINEL), "header.stamp")
+        self._blocks = {
+            name: (self._find(_sentinels(count, k).tobytes(), name), count)
+            for k, (name, (_, count)) in enumerate(blocks.items())
+        }
+        # Self-check: random values in, the same values out of the rmw's deserializer.
+        rng = np.random.default_rng(0)
+        values = {name: rng.normal(size=count) for name, (_, count) in self._blocks.items()}
+        decoded = deserialize_message(self.encode(1_234_567_890_123, **values), self._type)
+        expected = deserialize_message(self._template, self._type)  # the constant fields
+        for name, (setter, _) in blocks.items():
+            setter(expected, values[name])
+        probe = deserialize_message(serialize_message(expected), self._type)
+        if stamp_to_ns(decoded.header.stamp) != 1_234_567_890_123 or any(
+            getattr(decoded, f) != getattr(probe, f)
+            for f in probe.get_fields_and_field_types()
+            if f != "header"
+        ):
+            raise ValueError(f"the {self._type.__name__} template does not round-trip")
+
+    def _find(self, needle: bytes, what: str) -> int:
+        offset = self._template.find(needle)
+        if offset < 0 or self._template.find(needle, offset + 1) >= 0:
+            raise ValueError(f"{what} not found exactly once in the serialized prototype")
+        return offset
+
+    def encode(self, stamp_ns: int, **blocks) -> bytes:
+        """The serialized message with ``header.stamp`` = ``stamp_ns`` and the given blocks."""
+        buf = bytearray(self._template)
+        sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        struct.pack_into("<iI", buf, self._stamp_offset, sec, nanosec)
+        for name, values in blocks.items():
+            offset, count = self._blocks[name]
+            block = np.ascontiguousarray(values, dtype="<f8")
+            if block.shape != (count,):
+                raise ValueError(f"{name} must have {count} values, got shape {block.shape}")
+            buf[offset : offset + 8 * count] = block.tobytes()
+        return bytes(buf)
+
+
+def joint_state_template(names: Sequence[str], fields: Sequence[str]) -> CdrTemplate:
+    """A :class:`CdrTemplate` of a JointState with ``names`` and the float64[] ``fields`` filled
+    (one value per name, in name order; the other fields empty). Blocks are named by field."""
+    proto = JointState()
+    proto.name = list(names)
+
+    def setter(field):
+        return lambda msg, v: setattr(msg, field, _double_array(np.asarray(v)))
+
+    return CdrTemplate(proto, {f: (setter(f), len(names)) for f in fields})
+
+
+def odometry_template(frame_id: str, child_frame_id: str) -> CdrTemplate:
+    """A :class:`CdrTemplate` of the plant's Odometry: blocks ``pose`` (position x, y, z,
+    orientation x, y, z, w) and ``twist`` (linear x, y, z, angular x, y, z); the covariance is
+    the ground-truth diagonal of :func:`odometry_msg`. Fill them with :func:`odometry_blocks`."""
+    proto = Odometry()
+    proto.header.frame_id = frame_id
+    proto.child_frame_id = child_frame_id
+    proto.pose.covariance = _GROUND_TRUTH_COV
+    proto.twist.covariance = _GROUND_TRUTH_COV
+
+    def set_pose(msg, v):
+        p, q = msg.pose.pose.position, msg.pose.pose.orientation
+        p.x, p.y, p.z, q.x, q.y, q.z, q.w = (float(x) for x in v)
+
+    def set_twist(msg, v):
+        lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+        lin.x, lin.y, lin.z, ang.x, ang.y, ang.z = (float(x) for x in v)
+
+    return CdrTemplate(proto, {"pose": (set_pose, 7), "twist": (set_twist, 6)})
+
+
+def odometry_blocks(pose_world: Sequence[float], twist_body: Sequence[float]) -> dict:
+    """The ``pose`` and ``twist`` blocks of :func:`odometry_template` (as :func:`odometry_msg`)."""
+    half = 0.5 * float(pose_world[2])
+    return {
+        "pose": (float(pose_world[0]), float(pose_world[1]), 0.0, 0.0, 0.0, math.sin(half),
+                 math.cos(half)),
+        "twist": (float(twist_body[0]), float(twist_body[1]), 0.0, 0.0, 0.0,
+                  float(twist_body[2])),
+    }
 
 
 # --------------------------------------------------------------------------------------------

@@ -21,9 +21,13 @@ from omni_vehicle.ros.conversions import (
     array_to_wrench_stamped,
     clock_ns_from_cdr,
     diagnostic_status,
+    joint_order,
+    joint_state_template,
     ns_to_stamp,
+    odometry_blocks,
     odometry_msg,
     odometry_pose_from_cdr,
+    odometry_template,
     odometry_to_arrays,
     stamp_to_ns,
     status_level,
@@ -210,6 +214,51 @@ def test_clock_read_from_cdr_bytes(sec, nanosec):
     assert clock_ns_from_cdr(data) == sec * 10**9 + nanosec
     with pytest.raises(MessageError, match="not a rosgraph_msgs/Clock"):
         clock_ns_from_cdr(data[:6])
+
+
+_FINITE = st.floats(allow_nan=False, allow_infinity=False, width=64)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    stamp_ns=st.integers(0, 2**40),
+    values=st.lists(_FINITE, min_size=24, max_size=24),
+    fields=st.sampled_from([("position", "velocity", "effort"), ("position", "velocity"),
+                            ("velocity",)]),
+)
+def test_joint_state_template_bytes_are_the_message_the_layout_builds(stamp_ns, values, fields):
+    """What the plant and the kinematics publish as bytes is the JointState of the slow path."""
+    from rclpy.serialization import deserialize_message
+
+    layout = JointLayout(4)
+    template = _TEMPLATES.setdefault(fields, joint_state_template(layout.names, fields))
+    arrays = {f: np.asarray(values[8 * k : 8 * k + 8]) for k, f in enumerate(fields)}
+    data = template.encode(stamp_ns, **{f: joint_order(a[:4], a[4:]) for f, a in arrays.items()})
+    expected = layout.message(ns_to_stamp(stamp_ns),
+                              **{f: (a[:4], a[4:]) for f, a in arrays.items()})
+    assert deserialize_message(data, JointState) == expected
+
+
+_TEMPLATES: dict = {}
+
+
+@settings(max_examples=60, deadline=None)
+@given(pose=st.tuples(_FINITE, _FINITE, st.floats(-10.0, 10.0)),
+       twist=st.tuples(_FINITE, _FINITE, _FINITE), stamp_ns=st.integers(0, 2**40))
+def test_odometry_template_bytes_are_the_message_odometry_msg_builds(pose, twist, stamp_ns):
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import deserialize_message
+
+    template = _TEMPLATES.setdefault("odom", odometry_template("odom", "base_link"))
+    data = template.encode(stamp_ns, **odometry_blocks(pose, twist))
+    expected = odometry_msg(ns_to_stamp(stamp_ns), "odom", "base_link", pose, twist)
+    assert deserialize_message(data, Odometry) == expected
+
+
+def test_template_rejects_values_of_the_wrong_length():
+    template = joint_state_template(JointLayout(4).names, ("velocity",))
+    with pytest.raises(ValueError, match="velocity must have 8 values"):
+        template.encode(0, velocity=np.zeros(7))
 
 
 def test_traction_layout_is_labelled_pod_by_field():
