@@ -252,6 +252,25 @@ def _fast_rtf_isolated(executor_kind: str, lockstep: bool, deadline_s: float = 6
     return json.loads(lines[-1])
 
 
+def _model_step_us() -> float:
+    """One ``Simulator.step()`` (median of 5 x 2000, us): the host's speed at this moment.
+
+    The shared host's speed changes by up to 2x over an hour; this pure-compute number, taken
+    in the same run, says which speed the real-time factors below were measured at.
+    """
+    from omni_vehicle.model import Simulator, Vehicle
+
+    sim = Simulator(Vehicle.default(), dt_s=0.001)
+    sim.step(100)
+    samples = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(2000):
+            sim.step()
+        samples.append((time.perf_counter() - t0) / 2000 * 1e6)
+    return statistics.median(samples)
+
+
 def bench_results(quick: bool = False) -> dict:
     """All plant benchmark numbers (medians over repeats); ``quick`` = shorter, fewer repeats."""
     repeats = 1 if quick else 3
@@ -260,6 +279,7 @@ def bench_results(quick: bool = False) -> dict:
         measure_cpu_share(duration_s=4.0 if quick else 10.0, warmup_s=3.0 if quick else 4.0)
     )
     results["plant_cpu_target_pct"] = CPU_TARGET_PCT
+    results["host_speed_model_step_us"] = _model_step_us()
     for label, kind, lockstep in (
         ("events_executor", "events", False),
         ("lockstep_events_executor", "events", True),

@@ -201,7 +201,8 @@ class ManeuverNode(Node):
         self._t0: Time | None = None  # clock time of scenario t = -start_delay_s
         self._theta0 = 0.0
         self._odom_yaw: float | None = None
-        self._odom_stamp: Time | None = None
+        self._odom_stamp_ns: int | None = None
+        self._twist_msg = None  # filled again for every unstamped command
         self._last_time_s = -math.inf
         self._using_odom = False
         self.done: Future = Future()
@@ -275,17 +276,16 @@ class ManeuverNode(Node):
             )
             return
         self._odom_yaw = yaw
-        self._odom_stamp = self.get_clock().now()
+        self._odom_stamp_ns = self.get_clock().now().nanoseconds
 
     def _heading(self, t_s: float, now: Time) -> float:
         """Heading used for world-frame segments at scenario time ``t_s``."""
-        open_loop = self.scenario.heading(t_s, self._theta0)
         if self._odom_sub is None:
-            return open_loop
+            return self.scenario.heading(t_s, self._theta0)
         fresh = (
             self._odom_yaw is not None
-            and self._odom_stamp is not None
-            and (now - self._odom_stamp).nanoseconds <= self._odom_timeout_ns
+            and self._odom_stamp_ns is not None
+            and now.nanoseconds - self._odom_stamp_ns <= self._odom_timeout_ns
         )
         if fresh:
             if not self._using_odom:
@@ -298,7 +298,7 @@ class ManeuverNode(Node):
                 throttle_duration_sec=5.0,
             )
         self._using_odom = False
-        return open_loop
+        return self.scenario.heading(t_s, self._theta0)
 
     def _on_timer(self) -> None:
         try:
@@ -325,7 +325,7 @@ class ManeuverNode(Node):
             if self._odom_yaw is not None:
                 self._theta0 = self._odom_yaw
             self.get_logger().info("clock running: scenario starts")
-        t_s = (now - self._t0).nanoseconds * 1e-9 - self._start_delay_s
+        t_s = (now.nanoseconds - self._t0.nanoseconds) * 1e-9 - self._start_delay_s
         self._last_time_s = t_s
         if 0.0 <= t_s < self.scenario.duration_s:
             twist = self.scenario.twist_body(t_s, self._heading(t_s, now))
@@ -343,7 +343,8 @@ class ManeuverNode(Node):
         if self._stamped:
             self._pub.publish(array_to_twist_stamped(twist, now.to_msg(), self._frame_id))
         else:
-            self._pub.publish(array_to_twist(twist))
+            self._twist_msg = array_to_twist(twist, out=self._twist_msg)
+            self._pub.publish(self._twist_msg)
 
 
 def main(args: list[str] | None = None) -> int:
