@@ -61,6 +61,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import time
 
 import numpy as np
@@ -196,6 +197,15 @@ class PlantConfig:
         unit="s",
         low=0.0,
         high=60.0,
+    )
+    thread_priority: int = ros_param(
+        50,
+        "Plant process with real_time_factor > 0: SCHED_FIFO priority asked for its threads "
+        "(as ros2_control's controller_manager does), so a busy machine cannot delay its "
+        "periods; without the permission (CAP_SYS_NICE, rtprio in limits.conf) a WARN says so "
+        "and it runs at normal priority. 0 = never ask. Not used as fast as possible.",
+        low=0,
+        high=99,
     )
 
     def __post_init__(self):
@@ -452,6 +462,32 @@ class PlantNode(Node):
             + (", lockstep" if cfg.lockstep else "")
             + f", {cfg.control_mode} control"
         )
+
+    def configure_realtime_scheduling(self) -> bool:
+        """Ask for SCHED_FIFO at ``thread_priority`` for the calling thread (and the threads it
+        starts afterwards, such as the executor's timer thread); True if granted.
+
+        The plant process (``main``) calls it before it builds its executor, when
+        ``real_time_factor > 0``; a node built inside another program leaves that program's
+        scheduling alone unless it calls this itself.
+        """
+        priority = self._config.thread_priority
+        if self._config.real_time_factor <= 0.0 or priority <= 0:
+            return False
+        if not hasattr(os, "sched_setscheduler"):
+            return False
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        except (PermissionError, OSError) as exc:
+            self.get_logger().warning(
+                f"could not enable SCHED_FIFO priority {priority} ({exc.strerror}): running at "
+                "normal priority, so a busy machine can delay periods (step overruns). Allow "
+                "it with an rtprio limit (limits.conf) or CAP_SYS_NICE, or set thread_priority "
+                "to 0 to stop asking"
+            )
+            return False
+        self.get_logger().info(f"SCHED_FIFO priority {priority}")
+        return True
 
     # ---------------------------------------------------------------------------- properties
     @property
@@ -827,6 +863,12 @@ class PlantNode(Node):
         self._diag_pub.publish(diagnostic_array(stamp, statuses))
 
 
+def _process_node() -> PlantNode:
+    node = PlantNode()
+    node.configure_realtime_scheduling()
+    return node
+
+
 def main(args: list[str] | None = None) -> int:
     """Run the plant node (``args``: full argv, program name first)."""
-    return run_node(PlantNode, args)
+    return run_node(_process_node, args)

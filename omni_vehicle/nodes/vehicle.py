@@ -53,6 +53,12 @@ def build_vehicle(**kwargs) -> list:
     return [plant, kinematics]
 
 
+def _process_nodes() -> list:
+    nodes = build_vehicle()
+    nodes[0].configure_realtime_scheduling()  # the plant's thread_priority, as in its process
+    return nodes
+
+
 def main(args: list[str] | None = None) -> int:
     """Run plant and kinematics in one process (``args``: full argv, program name first)."""
-    return run_node(build_vehicle, args)
+    return run_node(_process_nodes, args)

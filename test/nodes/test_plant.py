@@ -538,3 +538,24 @@ def test_unsubscribed_outputs_are_not_built_and_a_late_subscriber_gets_them(
     stamps = {stamp_to_ns(m.header.stamp) for m in joint_states}
     assert stamp_to_ns(odom[-1].header.stamp) in stamps
     assert traction_from_msg(traction[-1]).shape == (4, len(TRACTION_FIELDS))
+
+
+def test_realtime_scheduling_is_asked_only_at_real_time_with_a_priority(ros_context):
+    """thread_priority 0, or as fast as possible, leave the calling thread's scheduling alone.
+
+    (A positive priority at real time is exercised by the plant-process test: here it would
+    change the scheduling of the test process itself.)
+    """
+    import os
+
+    before = os.sched_getscheduler(0)
+    for params in ({"real_time_factor": 1.0, "thread_priority": 0},
+                   {"real_time_factor": 0.0, "publish_clock": True, "thread_priority": 50}):
+        plant = PlantNode(context=ros_context, parameter_overrides=_params(params))
+        try:
+            assert plant.configure_realtime_scheduling() is False
+        finally:
+            plant.destroy_node()
+    assert os.sched_getscheduler(0) == before
+    with pytest.raises(ConfigError, match="thread_priority"):
+        PlantNode(context=ros_context, parameter_overrides=_params({"thread_priority": 120}))

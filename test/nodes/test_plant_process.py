@@ -76,6 +76,18 @@ def test_plant_process_in_real_time_drives_forward_and_exits_cleanly(
         pose, twist = odometry_to_arrays(odom[-1])
         assert abs(pose[1]) < 1e-3 and abs(pose[2]) < 1e-3
         assert 0.0 < twist[0] <= 0.31
+        # At real time the process asks for SCHED_FIFO (thread_priority 50): granted where the
+        # user may (root, an rtprio limit), otherwise a WARN says so; the kernel agrees.
+        import os
+
+        log = proc.log_path.read_text(errors="replace")
+        policy = os.sched_getscheduler(proc.proc.pid)
+        if "SCHED_FIFO priority 50" in log:
+            assert policy == os.SCHED_FIFO
+            assert os.sched_getparam(proc.proc.pid).sched_priority == 50
+        else:
+            assert "could not enable SCHED_FIFO priority 50" in log, log
+            assert policy == os.SCHED_OTHER
         code = proc.stop(signal.SIGINT)
         log = proc.log_path.read_text(errors="replace")
         assert code == 0, log
