@@ -559,3 +559,27 @@ def test_realtime_scheduling_is_asked_only_at_real_time_with_a_priority(ros_cont
     assert os.sched_getscheduler(0) == before
     with pytest.raises(ConfigError, match="thread_priority"):
         PlantNode(context=ros_context, parameter_overrides=_params({"thread_priority": 120}))
+
+
+def test_without_a_template_the_plant_publishes_message_objects(
+    ros_context, executor, monkeypatch
+):
+    """If the raw-publishing template cannot be built, the same outputs go out the slow way."""
+    import rclpy
+
+    import omni_vehicle.nodes.plant as plant_module
+
+    def refuse(*args, **kwargs):
+        raise ValueError("the JointState template does not round-trip")
+
+    monkeypatch.setattr(plant_module, "joint_state_template", refuse)
+    plant = _plant(ros_context, executor)
+    assert plant._joint_cdr is None and plant._odom_cdr is None
+    listener = rclpy.create_node("slow_path_listener", context=ros_context)
+    executor.add_node(listener)
+    joint_states, odom = [], []
+    listener.create_subscription(JointState, "joint_states", joint_states.append, 100)
+    listener.create_subscription(Odometry, "odom", odom.append, 100)
+    spin_until(executor, lambda: len(joint_states) > 3 and len(odom) > 3, 30.0, "outputs")
+    assert list(joint_states[-1].name) == joint_names(4)
+    assert len(joint_states[-1].effort) == 8 and odom[-1].child_frame_id == "base_link"
