@@ -4,9 +4,10 @@ Raw subscriptions hand the serialized CDR bytes to :class:`omni_vehicle.bag.BagW
 the log time of each message is its receive time: the DDS receive stamp (system clock) on the
 wall clock; with ``use_sim_time`` the sim time at that receipt, i.e. the value of the last
 ``/clock`` received before the message (a raw ``/clock`` subscription of the recorder gives the
-clock's receipts), so log times do not depend on when the recorder got to run. The publish time
-is the writer's source stamp. The recorder process takes what has queued on all topics at once
-and then waits ``batch_period_s``, so a flood costs one wake-up per batch.
+clock's receipts), so log times do not depend on when the recorder got to run; messages received
+before the first ``/clock`` are held and logged at it (at the node clock if none comes in 1 s).
+The publish time is the writer's source stamp. The recorder process takes what has queued on all
+topics at once and then waits ``batch_period_s``, so a flood costs one wake-up per batch.
 Each topic is subscribed with a QoS every publisher matches (reliable and
 transient local only where all publishers offer them, as rosbag2 does). With ``topics`` empty,
 every topic in the graph is recorded and the graph is polled every ``discovery_period_s`` for
@@ -64,6 +65,8 @@ from omni_vehicle.ros.conversions import MessageError, clock_ns_from_cdr
 _DRAIN_LIMIT = 500
 # /clock receipts kept to date messages with (sim time at receipt, see RecorderNode._sim_at).
 _CLOCK_HISTORY_S = 30.0
+# Most messages held while waiting for the first /clock (then: logged at the node clock).
+_EARLY_LIMIT = 10000
 
 
 @dataclass(frozen=True)
@@ -346,6 +349,9 @@ class RecorderNode(Node):
         self._clock_wall: list[int] = []  # DDS receive times (system clock, ns) of /clock
         self._clock_sim: list[int] = []  # their values (sim time, ns)
         self._clock_known_ns = 0  # every /clock received before this is in the lists
+        self._early: list = []  # (topic, data, publish time) received before any /clock
+        self._early_since: float | None = None
+        self._no_clock = False  # gave up waiting for a first /clock
         self._clock_sub = None
         if self.get_clock().ros_time_is_active:
             self._clock_sub = self.create_subscription(
@@ -451,6 +457,10 @@ class RecorderNode(Node):
             else:
                 log_time_ns = self._sim_at(topic, data, received_ns)
             publish_time_ns = info.get("source_timestamp") if isinstance(info, dict) else None
+            if log_time_ns is None:  # before the first /clock: held until its value is known
+                self._early.append((topic, data, publish_time_ns))
+                self._write_early_if_stale()
+                return
             self.writer.write(topic, data, log_time_ns, publish_time_ns)
         except BagError as err:
             self._fail(str(err))
@@ -475,6 +485,8 @@ class RecorderNode(Node):
         if not self._clock_wall or received_ns >= self._clock_wall[-1]:
             self._clock_wall.append(received_ns)
             self._clock_sim.append(sim_ns)
+            if self._early and len(self._clock_sim) == 1:
+                self._write_early(sim_ns)  # the messages held for the first clock
         else:  # several clock publishers: keep receipt order
             k = bisect.bisect_right(self._clock_wall, received_ns)
             self._clock_wall.insert(k, received_ns)
@@ -514,11 +526,34 @@ class RecorderNode(Node):
         k = bisect.bisect_right(self._clock_wall, received_ns)
         if k > 0:
             return self._clock_sim[k - 1]
-        if not self._clock_sim:
-            return self.get_clock().now().nanoseconds  # no /clock seen by our subscription yet
         # Received before the first /clock the recorder saw: the recording's time starts with
-        # its clock, so such messages are logged at that first clock.
-        return self._clock_sim[0]
+        # its clock, so such messages are logged at that first clock; until it has arrived
+        # they are held (None), so that the result never depends on when the recorder ran.
+        if self._clock_sim:
+            return self._clock_sim[0]
+        if self._clock_sub is None or self._no_clock:
+            return self.get_clock().now().nanoseconds
+        return None
+
+    def _write_early(self, log_time_ns: int) -> None:
+        """Write the messages held before the first /clock, at ``log_time_ns``."""
+        early, self._early = self._early, []
+        try:
+            for topic, data, publish_time_ns in early:
+                self.writer.write(topic, data, log_time_ns, publish_time_ns)
+        except BagError as err:
+            self._fail(str(err))
+
+    def _write_early_if_stale(self) -> None:
+        """No /clock for a while (none published?): stop holding, log at the node clock."""
+        if self._early_since is None:
+            self._early_since = time.monotonic()
+        if len(self._early) >= _EARLY_LIMIT or time.monotonic() - self._early_since > 1.0:
+            self._no_clock = True
+            self.get_logger().warning(
+                "use_sim_time but no /clock received: logging messages at the node clock"
+            )
+            self._write_early(self.get_clock().now().nanoseconds)
 
     @property
     def _wall_log_time(self) -> bool:
@@ -560,6 +595,8 @@ class RecorderNode(Node):
                                       "every message instead")
 
     def _on_flush_timer(self) -> None:
+        if self._early:
+            self._write_early_if_stale()
         try:
             self.writer.flush_if_due()
         except BagError as err:
@@ -596,6 +633,8 @@ class RecorderNode(Node):
         except Exception:  # noqa: BLE001 - the context may already be shut down
             pass
         try:
+            if self._early:  # no /clock came: keep them, at the node clock
+                self._write_early(self.get_clock().now().nanoseconds)
             self.writer.close()
             self.get_logger().info(
                 f"closed {self.writer.path}: {self.writer.message_count} messages on "

@@ -288,6 +288,31 @@ def test_sim_time_log_time_is_the_clock_at_receipt_not_at_the_take(executor, ros
     assert [m.log_time_ns for m in messages] == expected
 
 
+def test_sim_time_without_any_clock_still_records_at_the_node_clock(executor, ros_context,
+                                                                    tmp_path):
+    """Held for a first /clock that never comes, messages are written after a second."""
+    import rclpy
+
+    bag_dir = tmp_path / "no_clock"
+    recorder = RecorderNode(context=ros_context, parameter_overrides=[
+        Parameter("use_sim_time", value=True), Parameter("topics", value=["/cmd_vel"]),
+        Parameter("output", value=str(bag_dir)), Parameter("discovery_period_s", value=0.05),
+        Parameter("flush_period_s", value=0.1)])
+    source = rclpy.create_node("no_clock_source", context=ros_context)
+    cmd_pub = source.create_publisher(Twist, "/cmd_vel", 100)
+    executor.add_node(recorder)
+    executor.add_node(source)
+    spin_until(executor, lambda: "/cmd_vel" in recorder.recorded_topics
+               and cmd_pub.get_subscription_count() >= 1, 15.0, "the recorder to subscribe")
+    for i in range(5):
+        cmd_pub.publish(make_message("/cmd_vel", i))
+    spin_until(executor, lambda: recorder.writer.message_count >= 5, 15.0,
+               "the held messages to be written")
+    recorder.close()
+    messages = list(BagReader(bag_dir).messages())
+    assert [m.log_time_ns for m in messages] == [0] * 5  # the node clock before any /clock
+
+
 class FullDisk(io.RawIOBase):
     """A file that takes ``capacity`` bytes, then fails with ENOSPC like a full disk."""
 
