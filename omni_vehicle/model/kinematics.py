@@ -13,25 +13,26 @@ import math
 
 import numpy as np
 
-from ._jit import jit
+from ._jit import ijit, jit
 from ._linalg import solve3
 from ._pack import P_ALPHA, P_D, P_INVD, P_INVR, P_R, P_SX, P_SY, pack_vehicle
 from .geometry import check_array, heading, joint_rates, omega_coefficients
 from .vehicle import Vehicle
 
 
+@ijit
+def _ik_pods(pp, vx, vy, w, beta, beta_dot, phi_dot):
+    """Joint rates of every pod for one twist: (N,) beta in, (N,) rates written (Eq. 6)."""
+    for i in range(beta.shape[0]):
+        hx, hy = heading(pp[i, P_ALPHA], beta[i])
+        beta_dot[i], phi_dot[i] = joint_rates(pp[i, P_SX], pp[i, P_SY], pp[i, P_D],
+                                              pp[i, P_INVD], pp[i, P_INVR], hx, hy, vx, vy, w)
+
+
 @jit
 def _ik_kernel(pp, twist, beta, beta_dot, phi_dot):
-    nb, n = beta.shape
-    for b in range(nb):
-        vx = twist[b, 0]
-        vy = twist[b, 1]
-        w = twist[b, 2]
-        for i in range(n):
-            hx, hy = heading(pp[i, P_ALPHA], beta[b, i])
-            beta_dot[b, i], phi_dot[b, i] = joint_rates(pp[i, P_SX], pp[i, P_SY], pp[i, P_D],
-                                                        pp[i, P_INVD], pp[i, P_INVR], hx, hy,
-                                                        vx, vy, w)
+    for b in range(beta.shape[0]):
+        _ik_pods(pp, twist[b, 0], twist[b, 1], twist[b, 2], beta[b], beta_dot[b], phi_dot[b])
 
 
 @jit
@@ -120,15 +121,10 @@ def inverse_kinematics(vehicle: Vehicle, twist_body, beta):
 @jit
 def _ik_one_kernel(pp, twist, beta, beta_dot, phi_dot):
     """One (3,) twist and (N,) beta; returns False (outputs undefined) if an input is not finite."""
-    vx = twist[0]
-    vy = twist[1]
-    w = twist[2]
-    ok = math.isfinite(vx) and math.isfinite(vy) and math.isfinite(w)
+    ok = math.isfinite(twist[0]) and math.isfinite(twist[1]) and math.isfinite(twist[2])
     for i in range(beta.shape[0]):
         ok = ok and math.isfinite(beta[i])
-        hx, hy = heading(pp[i, P_ALPHA], beta[i])
-        beta_dot[i], phi_dot[i] = joint_rates(pp[i, P_SX], pp[i, P_SY], pp[i, P_D],
-                                              pp[i, P_INVD], pp[i, P_INVR], hx, hy, vx, vy, w)
+    _ik_pods(pp, twist[0], twist[1], twist[2], beta, beta_dot, phi_dot)
     return ok
 
 

@@ -67,7 +67,7 @@ def clock_ns_from_cdr(data: bytes) -> int:
     MessageError
         The bytes are not a Clock message.
     """
-    if len(data) == 4 + _TIME.size and bytes(data[:2]) == b"\x00\x01":
+    if len(data) == 4 + _TIME.size and bytes(data[:2]) == _CDR_LE:
         sec, nanosec = _TIME.unpack_from(data, 4)
         return sec * 1_000_000_000 + nanosec
     from rclpy.serialization import deserialize_message
@@ -356,14 +356,9 @@ def odometry_msg(
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
     msg.child_frame_id = child_frame_id
-    half = 0.5 * float(pose_world[2])
-    msg.pose.pose.position.x = float(pose_world[0])
-    msg.pose.pose.position.y = float(pose_world[1])
-    msg.pose.pose.orientation.z = math.sin(half)
-    msg.pose.pose.orientation.w = math.cos(half)
-    msg.twist.twist.linear.x = float(twist_body[0])
-    msg.twist.twist.linear.y = float(twist_body[1])
-    msg.twist.twist.angular.z = float(twist_body[2])
+    blocks = odometry_blocks(pose_world, twist_body)
+    _set_pose(msg, blocks["pose"])
+    _set_twist(msg, blocks["twist"])
     return msg
 
 
@@ -530,15 +525,19 @@ def odometry_template(frame_id: str, child_frame_id: str) -> CdrTemplate:
     proto.pose.covariance = _GROUND_TRUTH_COV
     proto.twist.covariance = _GROUND_TRUTH_COV
 
-    def set_pose(msg, v):
-        p, q = msg.pose.pose.position, msg.pose.pose.orientation
-        p.x, p.y, p.z, q.x, q.y, q.z, q.w = (float(x) for x in v)
+    return CdrTemplate(proto, {"pose": (_set_pose, 7), "twist": (_set_twist, 6)})
 
-    def set_twist(msg, v):
-        lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
-        lin.x, lin.y, lin.z, ang.x, ang.y, ang.z = (float(x) for x in v)
 
-    return CdrTemplate(proto, {"pose": (set_pose, 7), "twist": (set_twist, 6)})
+def _set_pose(msg: Odometry, v: Sequence[float]) -> None:
+    """Position x, y, z and orientation x, y, z, w of an Odometry from 7 values."""
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    p.x, p.y, p.z, q.x, q.y, q.z, q.w = (float(x) for x in v)
+
+
+def _set_twist(msg: Odometry, v: Sequence[float]) -> None:
+    """Linear x, y, z and angular x, y, z of an Odometry's twist from 6 values."""
+    lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+    lin.x, lin.y, lin.z, ang.x, ang.y, ang.z = (float(x) for x in v)
 
 
 def odometry_blocks(pose_world: Sequence[float], twist_body: Sequence[float]) -> dict:

@@ -217,29 +217,50 @@ def test_recorder_records_every_topic_when_topics_is_empty(executor, ros_context
     assert len(msgs) == 1
 
 
-def test_log_time_is_sim_time_with_use_sim_time(executor, ros_context, tmp_path):
+def _sim_time_cmd_vel_rig(executor, ros_context, bag_dir, name, **params):
+    """A use_sim_time recorder of /cmd_vel and a source node with /clock and /cmd_vel publishers.
+
+    Returns ``(recorder, clock_pub, cmd_pub)``; both nodes are in ``executor``.
+    """
     import rclpy
+    from rosgraph_msgs.msg import Clock
+
+    recorder = RecorderNode(context=ros_context, parameter_overrides=[
+        Parameter("use_sim_time", value=True), Parameter("topics", value=["/cmd_vel"]),
+        Parameter("output", value=str(bag_dir)), Parameter("discovery_period_s", value=0.05),
+        *(Parameter(k, value=v) for k, v in params.items())])
+    source = rclpy.create_node(name, context=ros_context)
+    clock_pub = source.create_publisher(Clock, "/clock", 10)
+    cmd_pub = source.create_publisher(Twist, "/cmd_vel", 100)
+    executor.add_node(recorder)
+    executor.add_node(source)
+    return recorder, clock_pub, cmd_pub
+
+
+def _clock(sec: int, nanosec: int = 0):
     from builtin_interfaces.msg import Time
     from rosgraph_msgs.msg import Clock
 
+    return Clock(clock=Time(sec=sec, nanosec=nanosec))
+
+
+def _subscribed(recorder) -> bool:
+    return ("/cmd_vel" in recorder.recorded_topics
+            and recorder._recorded["/cmd_vel"].get_publisher_count() >= 1)
+
+
+def test_log_time_is_sim_time_with_use_sim_time(executor, ros_context, tmp_path):
     bag_dir = tmp_path / "sim"
-    recorder = RecorderNode(context=ros_context, parameter_overrides=[
-        Parameter("use_sim_time", value=True), Parameter("topics", value=["/cmd_vel"]),
-        Parameter("output", value=str(bag_dir)), Parameter("discovery_period_s", value=0.05)])
-    source = rclpy.create_node("sim_source", context=ros_context)
-    clock_pub = source.create_publisher(Clock, "/clock", 10)
-    cmd_pub = source.create_publisher(Twist, "/cmd_vel", 10)
-    executor.add_node(recorder)
-    executor.add_node(source)
+    recorder, clock_pub, cmd_pub = _sim_time_cmd_vel_rig(executor, ros_context, bag_dir,
+                                                         "sim_source")
     sim_ns = 42 * 10**9 + 5
 
     def clock_running() -> bool:
-        clock_pub.publish(Clock(clock=Time(sec=42, nanosec=5)))
+        clock_pub.publish(_clock(42, 5))
         return recorder.get_clock().now().nanoseconds == sim_ns
 
     spin_until(executor, clock_running, 15.0, "the recorder to follow /clock")
-    spin_until(executor, lambda: "/cmd_vel" in recorder.recorded_topics
-               and recorder._recorded["/cmd_vel"].get_publisher_count() >= 1, 15.0, "subscribe")
+    spin_until(executor, lambda: _subscribed(recorder), 15.0, "subscribe")
     cmd_pub.publish(make_message("/cmd_vel", 1))
     spin_until(executor, lambda: recorder.writer.message_count >= 1, 10.0, "one message")
     recorder.close()
@@ -254,30 +275,18 @@ def test_sim_time_log_time_is_the_clock_at_receipt_not_at_the_take(executor, ros
     Nothing spins while the clocks and commands are published, so a log time taken from the
     node clock at the take would be the last tick (50 s) for every message.
     """
-    import rclpy
-    from builtin_interfaces.msg import Time
-    from rosgraph_msgs.msg import Clock
-
     bag_dir = tmp_path / "sim_receipt"
-    recorder = RecorderNode(context=ros_context, parameter_overrides=[
-        Parameter("use_sim_time", value=True), Parameter("topics", value=["/cmd_vel"]),
-        Parameter("output", value=str(bag_dir)), Parameter("discovery_period_s", value=0.05)])
-    source = rclpy.create_node("sim_receipt_source", context=ros_context)
-    clock_pub = source.create_publisher(Clock, "/clock", 10)
-    cmd_pub = source.create_publisher(Twist, "/cmd_vel", 100)
-    executor.add_node(recorder)
-    executor.add_node(source)
+    recorder, clock_pub, cmd_pub = _sim_time_cmd_vel_rig(executor, ros_context, bag_dir,
+                                                         "sim_receipt_source")
 
     def ready() -> bool:
-        clock_pub.publish(Clock(clock=Time(sec=1)))
-        return (recorder.get_clock().now().nanoseconds == 10**9
-                and "/cmd_vel" in recorder.recorded_topics
-                and recorder._recorded["/cmd_vel"].get_publisher_count() >= 1)
+        clock_pub.publish(_clock(1))
+        return recorder.get_clock().now().nanoseconds == 10**9 and _subscribed(recorder)
 
     spin_until(executor, ready, 15.0, "the recorder to follow /clock and subscribe")
     expected = []
     for tick in (10, 20, 30, 40, 50):
-        clock_pub.publish(Clock(clock=Time(sec=tick)))
+        clock_pub.publish(_clock(tick))
         for _ in range(3):
             cmd_pub.publish(make_message("/cmd_vel", len(expected)))
             expected.append(tick * 10**9)
@@ -291,18 +300,10 @@ def test_sim_time_log_time_is_the_clock_at_receipt_not_at_the_take(executor, ros
 def test_sim_time_without_any_clock_still_records_at_the_node_clock(executor, ros_context,
                                                                     tmp_path):
     """Held for a first /clock that never comes, messages are written after a second."""
-    import rclpy
-
     bag_dir = tmp_path / "no_clock"
-    recorder = RecorderNode(context=ros_context, parameter_overrides=[
-        Parameter("use_sim_time", value=True), Parameter("topics", value=["/cmd_vel"]),
-        Parameter("output", value=str(bag_dir)), Parameter("discovery_period_s", value=0.05),
-        Parameter("flush_period_s", value=0.1)])
-    source = rclpy.create_node("no_clock_source", context=ros_context)
-    cmd_pub = source.create_publisher(Twist, "/cmd_vel", 100)
-    executor.add_node(recorder)
-    executor.add_node(source)
-    spin_until(executor, lambda: "/cmd_vel" in recorder.recorded_topics
+    recorder, _, cmd_pub = _sim_time_cmd_vel_rig(executor, ros_context, bag_dir,
+                                                 "no_clock_source", flush_period_s=0.1)
+    spin_until(executor, lambda: _subscribed(recorder)
                and cmd_pub.get_subscription_count() >= 1, 15.0, "the recorder to subscribe")
     for i in range(5):
         cmd_pub.publish(make_message("/cmd_vel", i))
