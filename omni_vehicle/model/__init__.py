@@ -19,20 +19,28 @@ from .kinematics import InverseKinematics, forward_kinematics, inverse_kinematic
 from .loads import wheel_loads
 from .motors import ControllerConfig
 from .simulator import (
+    CONTACT_MODELS,
     OUTPUT_FIELDS,
     BatchSimulator,
+    EnergyAudit,
     SimResult,
     Simulator,
     StepOutput,
     simulate,
 )
 from .state import SimState
+from .surface import Region, Surface, load_surface
 from .tire import tire_resistance, turning_friction_limit
 from .vehicle import MotorLimits, Pod, Tire, TireMaterial, Vehicle, load_vehicle
 
 __all__ = [
+    "CONTACT_MODELS",
     "OUTPUT_FIELDS",
     "BatchSimulator",
+    "EnergyAudit",
+    "Region",
+    "Surface",
+    "load_surface",
     "ControllerConfig",
     "InverseKinematics",
     "MotorLimits",

@@ -57,7 +57,10 @@ V_EPS = 8  # smooth-sign rate scale, rad/s
 V_MTOT = 9  # total mass, kg
 V_MB = 10  # chassis + payload mass, kg
 V_MB22 = 11  # chassis + payload yaw inertia about O, kg m^2
-NVP = 12
+V_MUK = 12  # kinetic friction coefficient (friction contact model)
+V_MHCH = 13  # chassis mass x CoM height, kg m (load transfer)
+V_MHPAY = 14  # payload mass x CoM height, kg m
+NVP = 15
 
 
 # -- per-pod work rows (NPW, N) shared by the compiled kernels -----------------------------
@@ -80,7 +83,29 @@ W_B0 = 15
 W_KSHEAR = 16
 W_TH = 17  # [cos theta, sin theta, theta] at the start of the step in columns 0..2 (N >= 3)
 W_THC = 18  # [cos theta, sin theta] of the state being evaluated, columns 0..1
-NPW = 19
+# Friction contact model (contact.py): per-pod rows, see there.
+W_MU = 19  # static friction coefficient at the contact point (floor), held over the step
+W_MUK = 20  # kinetic friction coefficient there
+W_SLIDE = 21  # 1.0 while the pod slides (this step's mode)
+W_FR = 22  # friction force on a sliding wheel along +h / +n, N (held over the step)
+W_FL = 23
+W_BDD = 24  # sliding pod's joint accelerations (mixed_core output)
+W_PDD = 25
+W_SR = 26  # slip velocity of the contact point along +h / +n at the step's start, m/s
+W_SL = 27
+W_CAP = 28  # disc radius of the velocity-level solve (impulse, N s)
+W_LAMR = 29  # impulses of the velocity-level solve along +h / +n, N s
+W_LAML = 30
+W_SPR = 31  # predicted end-of-step slip along +h / +n, m/s
+W_SPL = 32
+W_DS = 33  # implicit damping of the steering / wheel joint (motor Kp), N m s
+W_DW = 34
+W_TUS = 35  # unlimited PI output of the steering / wheel motor, N m
+W_TUW = 36
+W_RB = 37  # predicted end-of-step joint rates (velocity-level solve)
+W_RP = 38
+W_M0 = 39  # nine rows of per-pod scratch for mixed_core (W_M0 .. W_M0 + 8)
+NPW = 48
 
 
 def pack_vehicle(vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray]:
@@ -135,6 +160,9 @@ def _pack_cached(vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray]:
     vp[V_MU] = mat.friction_coefficient
     vp[V_EPS] = vehicle.resistance_smoothing_radps
     vp[V_MTOT] = vehicle.total_mass_kg
+    vp[V_MUK] = mat.kinetic_friction_value
+    vp[V_MHCH] = vehicle.chassis_mass_kg * vehicle.chassis_com_height_m
+    vp[V_MHPAY] = vehicle.payload_mass_kg * vehicle.payload_com_height_m
     xc, yc = vehicle.payload_com_m
     vp[V_MB] = vehicle.chassis_mass_kg + vehicle.payload_mass_kg
     vp[V_MB22] = (vehicle.chassis_yaw_inertia_kgm2 + vehicle.payload_yaw_inertia_kgm2

@@ -23,6 +23,8 @@ from ._pack import (
     P_SX,
     P_SY,
     V_G,
+    V_MHCH,
+    V_MHPAY,
     V_MPAY,
     V_MTOT,
     V_XC,
@@ -37,10 +39,14 @@ from .vehicle import Vehicle
 
 
 @ijit
-def loads_from_headings(pp, vp, pw):
+def loads_from_headings(pp, vp, pw, tx=0.0, ty=0.0):
     """Eq. 21 minimum-norm loads, N, into ``pw[W_FZ]`` from the headings in ``pw[W_HX/W_HY]``.
 
     ``pw`` is the (NPW, N) work array of the compiled kernels (rows named in ``_pack``).
+    ``tx, ty`` (kg m^2/s^2 = N m) are the load-transfer moments sum_k m_k h_k a_k of the bodies'
+    inertial forces at their CoM heights (:func:`transfer_moments`); they move the required
+    first moments of the loads: sum F_i p_i = g sum m_k r_k - (tx, ty). Zero (the default)
+    gives the paper's planar Eq. 21 exactly.
     """
     n = pp.shape[0]
     mx = vp[V_MPAY] * vp[V_XC]
@@ -66,7 +72,8 @@ def loads_from_headings(pp, vp, pw):
     w = vp[V_MTOT] * vp[V_G]
     g = vp[V_G]
     # B B^T y = b with B = [1; p_x; p_y] (3 x N), b = m g [1, x_cm, y_cm]; F = B^T y.
-    y0, y1, y2, ok = solve3(s0, sx, sy, sx, sxx, sxy, sy, sxy, syy, w, g * mx, g * my)
+    y0, y1, y2, ok = solve3(s0, sx, sy, sx, sxx, sxy, sy, sxy, syy, w, g * mx - tx,
+                            g * my - ty)
     if not ok:
         # Collinear contact points: no moment capacity about that line; share the weight.
         y0 = w / n
@@ -75,6 +82,23 @@ def loads_from_headings(pp, vp, pw):
     for i in range(n):
         px, py = contact_point(pp[i, P_SX], pp[i, P_SY], pp[i, P_D], pw[W_HX, i], pw[W_HY, i])
         pw[W_FZ, i] = y0 + y1 * px + y2 * py
+
+
+@ijit
+def transfer_moments(vp, ax, ay, wdot, w):
+    """Load-transfer moments (tx, ty) of the chassis and payload inertial forces (compiled).
+
+    Moment balance about the ground axes with d'Alembert forces -m_k a_k at CoM height h_k:
+    sum_i F_z,i (x_i, y_i) = g sum_k m_k (x_k, y_k) - sum_k m_k h_k (a_x,k, a_y,k). ``ax, ay``
+    is the acceleration of O in body axes (world acceleration, including omega z x v),
+    ``wdot, w`` the yaw acceleration and rate; the payload CoM at c accelerates with
+    a_O + wdot z x c - w^2 c. Braking (a_x < 0) loads the front pods.
+    """
+    xc = vp[V_XC]
+    yc = vp[V_YC]
+    axp = ax - wdot * yc - w * w * xc
+    ayp = ay + wdot * xc - w * w * yc
+    return vp[V_MHCH] * ax + vp[V_MHPAY] * axp, vp[V_MHCH] * ay + vp[V_MHPAY] * ayp
 
 
 @jit

@@ -29,13 +29,19 @@ import numpy as np
 
 from . import _stepper as stp
 from ._pack import pack_vehicle
+from .dynamics import kinetic_energy
 from .geometry import check_array
 from .kinematics import inverse_kinematics
 from .motors import ControllerConfig
 from .state import SimState, x_beta, x_phi, x_size, x_twist
+from .surface import Surface
 from .vehicle import Vehicle
 
 OUTPUT_FIELDS: tuple[str, ...] = stp.OUT_FIELDS
+
+#: Contact models: ``friction`` (default: each pod sticks inside its Coulomb disc and slides
+#: outside it) and ``no_slip`` (the paper's idealisation: the constraints always hold).
+CONTACT_MODELS: tuple[str, ...] = ("friction", "no_slip")
 
 
 class StepOutput:
@@ -66,8 +72,15 @@ class StepOutput:
         Motor torques applied (held) over the step, N m.
     power_steer_W, power_wheel_W : ndarray
         Mechanical motor power tau * rate at the output time, W.
+    sliding : ndarray of bool
+        True for a pod that slides over the step (``friction`` contact model).
+    slip_velocity_x_mps, slip_velocity_y_mps : ndarray
+        Slip velocity of a sliding pod's contact point in body axes, m/s (0 while it sticks);
+        ``slip_velocity_mps`` stacks them, shape (N, 2).
+    friction_power_W : ndarray
+        Power dissipated by the sliding friction of each pod, W (>= 0).
     constraint_residual_mps : float or ndarray (B,)
-        max |A(beta) u| over the 2N no-slip rows, m/s.
+        max |A(beta) u| over the no-slip rows of the sticking pods, m/s.
 
     Notes
     -----
@@ -81,6 +94,16 @@ class StepOutput:
     def __init__(self, t_s: float, buf: np.ndarray):
         self.t_s = t_s
         self._buf = buf.copy()
+
+    @property
+    def sliding(self):
+        """True where the pod slides, shape (N,) (or (B, N)), bool."""
+        return self._buf[..., _K_SLIDING, :] != 0.0
+
+    @property
+    def slip_velocity_mps(self):
+        """Slip velocity of each contact point in body axes, m/s, shape (N, 2) (or (B, N, 2))."""
+        return np.stack([self._buf[..., _K_SLIP_X, :], self._buf[..., _K_SLIP_Y, :]], axis=-1)
 
     @property
     def constraint_residual_mps(self):
@@ -118,8 +141,44 @@ def _field_property(k: int, name: str) -> property:
     return property(lambda self: self._buf[..., k, :], doc=f"{name} (see class docstring)")
 
 
+_K_SLIDING = OUTPUT_FIELDS.index("sliding")
+_K_SLIP_X = OUTPUT_FIELDS.index("slip_velocity_x_mps")
+_K_SLIP_Y = OUTPUT_FIELDS.index("slip_velocity_y_mps")
 for _k, _name in enumerate(OUTPUT_FIELDS):
-    setattr(StepOutput, _name, _field_property(_k, _name))
+    if _name != "sliding":
+        setattr(StepOutput, _name, _field_property(_k, _name))
+
+
+@dataclass(frozen=True)
+class EnergyAudit:
+    """Energy integrals since the last reset, integrated with the state (RK4 weights).
+
+    The balance ``motor_work_J + external_work_J - tire_loss_J - friction_loss_J.sum() =
+    kinetic_J - kinetic_J at reset`` holds to the integrator's accuracy.
+
+    Attributes
+    ----------
+    motor_work_J : float
+        Work of all motors, sum tau * joint rate, J.
+    external_work_J : float
+        Work of the external wrench, J.
+    tire_loss_J : float
+        Energy dissipated by rolling and turning resistance (>= 0), J.
+    friction_loss_J : ndarray, shape (N,)
+        Energy dissipated by sliding friction at each pod (>= 0), J: the Coulomb force against
+        the slip velocity plus the impulses that stop a sliding pod.
+    slip_distance_m : ndarray, shape (N,)
+        Distance each contact point has slid, m.
+    kinetic_J : float
+        Kinetic energy now, u^T M(beta) u / 2, J.
+    """
+
+    motor_work_J: float
+    external_work_J: float
+    tire_loss_J: float
+    friction_loss_J: np.ndarray
+    slip_distance_m: np.ndarray
+    kinetic_J: float
 
 
 def _check_dt(dt_s) -> float:
@@ -136,9 +195,18 @@ class _Base:
 
     def __init__(self, vehicle: Vehicle, dt_s: float, controller: ControllerConfig | None,
                  lead: tuple[int, ...], initial_pose, initial_beta, initial_twist_body,
-                 tire_resistance: bool):
+                 tire_resistance: bool, contact_model: str = "friction",
+                 surface: Surface | None = None):
         if not isinstance(vehicle, Vehicle):
             raise ValueError(f"vehicle must be a Vehicle, got {vehicle!r}")
+        if contact_model not in CONTACT_MODELS:
+            raise ValueError(f"contact_model must be one of {list(CONTACT_MODELS)}, got "
+                             f"{contact_model!r}")
+        if surface is not None and not isinstance(surface, Surface):
+            raise ValueError(f"surface must be a Surface or None, got {surface!r}")
+        self.contact_model = contact_model
+        self.surface = Surface() if surface is None else surface
+        self._sv, self._sr = self.surface.pack()
         controller = ControllerConfig() if controller is None else controller
         if not isinstance(controller, ControllerConfig):
             raise ValueError(f"controller must be a ControllerConfig, got {controller!r}")
@@ -167,8 +235,10 @@ class _Base:
         c[..., stp.C_KPOS] = controller.steer_position_gain_per_s
         c[..., stp.C_LIMIT_TQ] = 1.0 if controller.limit_torque_mode else 0.0
         c[..., stp.C_PROJ] = 1.0 if controller.project_integrators else 0.0
+        c[..., stp.C_CONTACT] = 1.0 if contact_model == "friction" else 0.0
         self._c0 = c
-        o_x, o_ctrl, o_u, o_out, persistent, *_, scratch = stp.buffer_layout(n)
+        (o_x, o_ctrl, o_u, o_out, persistent, _, _, _, o_fs, _, _,
+         scratch) = stp.buffer_layout(n)
         # One flat buffer per vehicle (state, commands, outputs; a single vehicle also keeps
         # its scratch there): one array argument per compiled call, no allocation per step.
         total = persistent if lead else persistent + scratch
@@ -176,7 +246,8 @@ class _Base:
         self._x = self._buf[..., o_x:o_ctrl]
         self._c = self._buf[..., o_ctrl:o_u]
         self._u = self._buf[..., o_u:o_out]
-        self._out2d = self._buf[..., o_out:persistent].reshape(lead + (stp.NOUT, n))
+        self._out2d = self._buf[..., o_out:o_fs].reshape(lead + (stp.NOUT, n))
+        self._fs = self._buf[..., o_fs:persistent]
         self._o_u, self._o_out = o_u, o_out
         self.reset()
 
@@ -216,6 +287,19 @@ class _Base:
         xu = self._buf[..., :self._o_out].copy()  # x | ctrl | u, one copy
         return SimState(self._steps * self.dt_s, xu[..., 0:3], xu[..., x_beta(n)],
                         xu[..., x_phi(n)], xu[..., self._o_u:])
+
+    @property
+    def energy(self) -> EnergyAudit:
+        """Energy integrals since the last reset and the kinetic energy now (single vehicle)."""
+        if self._lead:
+            raise ValueError("energy is available for a single Simulator, not a batch")
+        n = self.n
+        _, o_e, *_ = stp.fs_layout(n)
+        e = self._fs[o_e:o_e + 3 + 2 * n].copy()
+        st = self.state
+        return EnergyAudit(float(e[stp.E_MOTOR]), float(e[stp.E_EXT]), float(e[stp.E_TIRE]),
+                           e[stp.E_FRIC:stp.E_FRIC + n], e[stp.E_FRIC + n:stp.E_FRIC + 2 * n],
+                           kinetic_energy(self.vehicle, st.beta, st.u))
 
     def set_setpoints(self, beta_dot_sp, phi_dot_sp, beta_sp=None) -> None:
         """Velocity mode: joint-rate setpoints for the PI loops.
@@ -294,7 +378,8 @@ def _entry_point(dispatcher, args):
         key = tuple(dispatcher.typeof_pyval(a) for a in args)
         cres = dispatcher.overloads.get(key)
         if cres is None:
-            dispatcher(*args[:-1], 0)  # compile (or load from the cache) with zero steps
+            # compile (or load from the cache) with zero steps
+            dispatcher(*args[:4], 0, *args[5:])
             cres = dispatcher.overloads.get(key)
         return cres.entry_point if cres is not None else dispatcher
     except Exception:  # pragma: no cover - numba internals changed
@@ -319,19 +404,28 @@ class Simulator(_Base):
         Initial (v_x, v_y, omega); the joint rates follow from the constraints.
     tire_resistance : bool
         Include rolling and turning resistance (default True).
+    contact_model : {"friction", "no_slip"}
+        ``friction`` (default): each pod sticks while its ground force stays inside its
+        Coulomb disc mu F_z and slides otherwise (``contact``); exactly the no-slip step
+        wherever nothing slides. ``no_slip``: the paper's constraints always hold.
+    surface : Surface, optional
+        Floor regions with their own friction (``surface.load_surface``); default: the
+        vehicle's tread material everywhere.
     """
 
     def __init__(self, vehicle: Vehicle, dt_s: float = 0.001,
                  controller: ControllerConfig | None = None, initial_pose=(0.0, 0.0, 0.0),
                  initial_beta=None, *, initial_twist_body=(0.0, 0.0, 0.0),
-                 tire_resistance: bool = True):
+                 tire_resistance: bool = True, contact_model: str = "friction",
+                 surface: Surface | None = None):
         super().__init__(vehicle, dt_s, controller, (), initial_pose, initial_beta,
-                         initial_twist_body, tire_resistance)
-        self._advance = _entry_point(stp.advance, (self._pp, self._vp, self._buf, self.dt_s, 1))
+                         initial_twist_body, tire_resistance, contact_model, surface)
+        self._advance = _entry_point(stp.advance, (self._pp, self._vp, self._buf, self.dt_s, 1,
+                                                   self._sv, self._sr))
 
     def _refresh(self) -> None:
         # Evaluate outputs at the current state (zero steps).
-        status = stp.advance(self._pp, self._vp, self._buf, self.dt_s, 0)
+        status = stp.advance(self._pp, self._vp, self._buf, self.dt_s, 0, self._sv, self._sr)
         if status:
             self._raise_status(status)
 
@@ -345,7 +439,7 @@ class Simulator(_Base):
         """
         if n != 1:
             n = self._check_n(n)
-        status = self._advance(self._pp, self._vp, self._buf, self.dt_s, n)
+        status = self._advance(self._pp, self._vp, self._buf, self.dt_s, n, self._sv, self._sr)
         if status:
             self._raise_status(status)
         self._steps += n
@@ -367,6 +461,8 @@ class BatchSimulator(_Base):
     initial_beta : array_like, shape (N,) or (B, N), optional
     initial_twist_body : array_like, shape (3,) or (B, 3)
     tire_resistance : bool
+    contact_model : {"friction", "no_slip"}
+    surface : Surface, optional
     threads : int, optional
         Worker threads (default: all CPUs); members are split into equal contiguous ranges,
         each advanced by one compiled, GIL-free call. Results do not depend on it.
@@ -380,7 +476,8 @@ class BatchSimulator(_Base):
     def __init__(self, vehicle: Vehicle, batch: int, dt_s: float = 0.001,
                  controller: ControllerConfig | None = None, initial_pose=(0.0, 0.0, 0.0),
                  initial_beta=None, *, initial_twist_body=(0.0, 0.0, 0.0),
-                 tire_resistance: bool = True, threads: int | None = None):
+                 tire_resistance: bool = True, threads: int | None = None,
+                 contact_model: str = "friction", surface: Surface | None = None):
         if isinstance(batch, bool) or not isinstance(batch, (int, np.integer)) or batch < 1:
             raise ValueError(f"batch must be an int >= 1, got {batch!r}")
         self.batch = int(batch)
@@ -396,19 +493,19 @@ class BatchSimulator(_Base):
         n = vehicle.n_pods
         self._scratch = np.zeros((self.threads, stp.buffer_layout(n)[-1]))
         super().__init__(vehicle, dt_s, controller, (self.batch,), initial_pose, initial_beta,
-                         initial_twist_body, tire_resistance)
+                         initial_twist_body, tire_resistance, contact_model, surface)
 
     def _run(self, nsteps: int) -> None:
         if len(self._chunks) == 1:
             stp.advance_many(self._pp, self._vp, self._buf, self._scratch[0], self.dt_s, nsteps,
-                             self._status, 0, self.batch)
+                             self._status, 0, self.batch, self._sv, self._sr)
             return
         if self._pool is None:
             self._pool = ThreadPoolExecutor(max_workers=len(self._chunks),
                                             thread_name_prefix="omni_vehicle_batch")
         futures = [
             self._pool.submit(stp.advance_many, self._pp, self._vp, self._buf, self._scratch[k],
-                              self.dt_s, nsteps, self._status, a, b)
+                              self.dt_s, nsteps, self._status, a, b, self._sv, self._sr)
             for k, (a, b) in enumerate(self._chunks)
         ]
         for f in futures:

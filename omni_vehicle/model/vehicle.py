@@ -170,13 +170,18 @@ class TireMaterial:
     hysteresis : float
         Fraction of strain energy lost per load cycle, in [0, 1] (0.092).
     friction_coefficient : float
-        mu, > 0 (0.57): traction limit mu F_z and the sliding turning friction (Eq. 30).
+        mu, > 0 (0.57): static traction limit mu F_z (a pod sticks while its ground force stays
+        inside this disc) and the sliding turning friction (Eq. 30).
+    kinetic_friction_coefficient : float
+        mu_k, the sliding friction coefficient of the ``friction`` contact model (a sliding pod
+        feels mu_k F_z against its slip velocity), in (0, mu]; 0 (default) means mu_k = mu.
     """
 
     youngs_modulus_Pa: float = 63.43e6  # 9200 psi
     poisson_ratio: float = 0.48
     hysteresis: float = 0.092
     friction_coefficient: float = 0.57
+    kinetic_friction_coefficient: float = 0.0
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -188,6 +193,18 @@ class TireMaterial:
         if not 0.0 <= self.hysteresis <= 1.0:
             raise ValueError(f"hysteresis must be in [0, 1], got {self.hysteresis!r}")
         _check_positive("friction_coefficient", self.friction_coefficient)
+        muk = self.kinetic_friction_coefficient
+        if muk != 0.0 and not 0.0 < muk <= self.friction_coefficient:
+            raise ValueError(
+                f"kinetic_friction_coefficient must be 0 (= mu) or in (0, friction_coefficient "
+                f"= {self.friction_coefficient!r}], got {muk!r}"
+            )
+
+    @property
+    def kinetic_friction_value(self) -> float:
+        """mu_k: ``kinetic_friction_coefficient``, or mu when it is 0."""
+        muk = self.kinetic_friction_coefficient
+        return self.friction_coefficient if muk == 0.0 else muk
 
 
 @dataclass(frozen=True)
@@ -306,6 +323,10 @@ class Vehicle:
     rolling_coefficient : str
         Eq. 25 coefficient: ``"derived"`` (2^-5/3 = 0.315, default, ERRATA) or ``"printed"``
         (2^-2/3 = 0.630, the paper's numbers).
+    chassis_com_height_m, payload_com_height_m : float
+        Heights of the chassis' and the payload's centres of mass above the ground, m (>= 0;
+        default 0, the paper's planar Eq. 21). Above 0 the wheel loads include the quasi-static
+        load transfer of the body's acceleration (m a h), lagged one step (see ``loads``).
     resistance_smoothing_radps : float
         Rate scale eps (> 0), rad/s, of the smooth sign x / sqrt(x^2 + eps^2) that the rolling
         and turning resistances use near zero speed (no chattering, no division by zero). Near
@@ -326,6 +347,8 @@ class Vehicle:
     gravity_mps2: float = 9.80665
     rolling_coefficient: str = "derived"
     resistance_smoothing_radps: float = 0.01
+    chassis_com_height_m: float = 0.0
+    payload_com_height_m: float = 0.0
 
     def __post_init__(self) -> None:
         pods = self.pods
@@ -347,8 +370,11 @@ class Vehicle:
                         allow_zero=True)
         _check_positive("gravity_mps2", self.gravity_mps2)
         _check_positive("resistance_smoothing_radps", self.resistance_smoothing_radps)
+        _check_positive("chassis_com_height_m", self.chassis_com_height_m, allow_zero=True)
+        _check_positive("payload_com_height_m", self.payload_com_height_m, allow_zero=True)
         for name in ("chassis_mass_kg", "chassis_yaw_inertia_kgm2", "payload_mass_kg",
-                     "payload_yaw_inertia_kgm2", "gravity_mps2", "resistance_smoothing_radps"):
+                     "payload_yaw_inertia_kgm2", "gravity_mps2", "resistance_smoothing_radps",
+                     "chassis_com_height_m", "payload_com_height_m"):
             _set(self, name, float(getattr(self, name)))
         com = self.payload_com_m
         try:

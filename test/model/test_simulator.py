@@ -162,7 +162,9 @@ def test_world_wrench_keeps_its_direction():
 
 
 def test_outputs_are_named_and_consistent(vehicle):
-    sim = Simulator(vehicle, 0.001, initial_beta=aligned_beta(vehicle))
+    # The paper's no-slip model: the multipliers are those of Eq. 20 (the asymmetric vehicle's
+    # start-up would slide a pod with the friction model, whose forces are tested elsewhere).
+    sim = Simulator(vehicle, 0.001, initial_beta=aligned_beta(vehicle), contact_model="no_slip")
     bd, pd = inverse_kinematics(vehicle, [0.3, 0.0, 0.1], sim.state.beta)
     sim.set_setpoints(bd, pd)
     sim.step(49)
