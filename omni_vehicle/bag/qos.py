@@ -128,3 +128,81 @@ def adapt_offer_to_recorded_offers(profiles: list[dict]) -> dict[str, str]:
         return {"reliability": profiles[0]["reliability"],
                 "durability": profiles[0]["durability"]}
     return {"reliability": "reliable", "durability": "volatile"}
+
+
+_POLICIES = {
+    "history": ("system_default", "keep_last", "keep_all"),
+    "reliability": ("system_default", "reliable", "best_effort", "best_available"),
+    "durability": ("system_default", "transient_local", "volatile", "best_available"),
+    "liveliness": ("system_default", "automatic", "manual_by_topic", "best_available"),
+}
+_DURATIONS = ("deadline", "lifespan", "liveliness_lease_duration")
+
+
+def load_qos_overrides(path: str) -> dict[str, dict[str, Any]]:
+    """QoS profiles per topic from a YAML file in rosbag2's ``--qos-profile-overrides-path``
+    format: a mapping ``{topic: {history, depth, reliability, durability, deadline, lifespan,
+    liveliness, liveliness_lease_duration, avoid_ros_namespace_conventions}}`` where every key
+    is optional, policies are the rmw strings and durations ``{sec, nsec}``.
+
+    Returns
+    -------
+    dict
+        ``{topic: profile}``, each profile complete (:func:`qos_profile` defaults filled in for
+        the keys the file does not give).
+
+    Raises
+    ------
+    ValueError
+        One line naming the file, the topic, the key and the rule.
+    """
+    where = f"QoS overrides file {path}"
+    try:
+        with open(path, encoding="utf-8") as stream:
+            data = yaml.safe_load(stream)
+    except OSError as err:
+        raise ValueError(f"{where}: cannot read it ({err.strerror or err})") from None
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        line = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ValueError(f"{where}: not valid YAML{line}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ValueError(f"{where}: must map topic names to QoS profiles, "
+                         f"got a {type(data).__name__}")
+    out = {}
+    for topic, entry in data.items():
+        if not isinstance(topic, str) or not topic.startswith("/"):
+            raise ValueError(f"{where}: topic {topic!r} must be an absolute name (/name)")
+        if not isinstance(entry, dict):
+            raise ValueError(f"{where}: {topic} must map QoS keys to values, got {entry!r}")
+        unknown = sorted(set(entry) - set(_KEYS))
+        if unknown:
+            raise ValueError(f"{where}: {topic}: unknown key {unknown[0]!r} (known: "
+                             f"{', '.join(_KEYS)})")
+        for key, allowed in _POLICIES.items():
+            if key in entry and entry[key] not in allowed:
+                raise ValueError(f"{where}: {topic}: {key} must be one of {', '.join(allowed)}, "
+                                 f"got {entry[key]!r}")
+        depth = entry.get("depth", 10)
+        if isinstance(depth, bool) or not isinstance(depth, int) or depth < 0:
+            raise ValueError(f"{where}: {topic}: depth must be an integer >= 0, got {depth!r}")
+        for key in _DURATIONS:
+            value = entry.get(key)
+            if value is None:
+                continue
+            if (not isinstance(value, dict) or set(value) - {"sec", "nsec"}
+                    or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0
+                               for v in value.values())):
+                raise ValueError(f"{where}: {topic}: {key} must be {{sec: int >= 0, "
+                                 f"nsec: int >= 0}}, got {value!r}")
+        avoid = entry.get("avoid_ros_namespace_conventions", False)
+        if not isinstance(avoid, bool):
+            raise ValueError(f"{where}: {topic}: avoid_ros_namespace_conventions must be true "
+                             f"or false, got {avoid!r}")
+        out[topic] = qos_profile(**{**{k: entry[k] for k in _KEYS if k in entry},
+                                    **{k: {"sec": entry[k].get("sec", 0),
+                                           "nsec": entry[k].get("nsec", 0)}
+                                       for k in _DURATIONS if k in entry}})
+    return out

@@ -272,6 +272,24 @@ class BagWriter:
             return
         self._guard(self._flush)
 
+    def split(self) -> Path | None:
+        """Finish the current file and continue in a new ``_<n>.mcap`` (``~/split_bagfile``).
+
+        Returns the finished file, or None if it held no message (then nothing changes).
+
+        Raises
+        ------
+        BagError
+            If the writer is closed or a file cannot be written.
+        """
+        self._check_open()
+        if self._file is None or self._file.count == 0:
+            return None
+        path = self._file.path
+        self._guard(self._finish_file)
+        self._open_file()
+        return path
+
     def flush_if_due(self) -> None:
         """:meth:`flush` if ``flush_period_s`` has passed since the last flush."""
         if time.monotonic() - self._last_flush >= self.flush_period_s:

@@ -27,10 +27,12 @@ import importlib
 import re
 import signal
 import sys
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime
+from pathlib import Path
 from typing import Any
 
 import rclpy
@@ -52,12 +54,16 @@ from rclpy.qos import (
     QoSProfile,
     ReliabilityPolicy,
 )
+from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
+from std_srvs.srv import Trigger
 
 from omni_vehicle.bag import BagError, BagWriter, qos_profile, type_description_hash
 from omni_vehicle.bag.qos import adapt_request_to_offers
+from omni_vehicle.bag.snapshot import ErrorEpisodes, SnapshotBuffer
+from omni_vehicle.bag.topic_filter import TopicFilter, compile_regex
 from omni_vehicle.bag.writer import COMPRESSIONS, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD_S
 from omni_vehicle.ros.conversions import MessageError, clock_ns_from_cdr
 
@@ -85,6 +91,11 @@ class RecorderConfig:
     qos_depth: int
     fsync: bool
     batch_period_s: float = 0.0
+    topics_regex: str = ""
+    exclude_regex: str = ""
+    start_paused: bool = False
+    snapshot_duration_s: float = 0.0
+    snapshot_on_error: bool = False
 
     def __post_init__(self) -> None:
         if self.compression not in COMPRESSIONS:
@@ -97,6 +108,12 @@ class RecorderConfig:
             except re.error as err:
                 raise ValueError(f"exclude entry {pattern!r} is not a regular expression: "
                                  f"{err}") from None
+        compile_regex("topics_regex", self.topics_regex)
+        compile_regex("exclude_regex", self.exclude_regex)
+        if not self.snapshot_duration_s >= 0.0:
+            raise ValueError(f"snapshot_duration_s must be >= 0 s, got {self.snapshot_duration_s}")
+        if self.snapshot_on_error and self.snapshot_duration_s == 0.0:
+            raise ValueError("snapshot_on_error needs snapshot mode: set snapshot_duration_s > 0")
 
 
 def _descriptor(text: str, ptype: int, **kwargs: Any) -> ParameterDescriptor:
@@ -211,6 +228,50 @@ def declare_recorder_parameters(node: Node) -> RecorderConfig:
                 floating_point_range=[FloatingPointRange(from_value=0.0, to_value=0.1)],
             ),
         ),
+        "topics_regex": (
+            "",
+            _descriptor(
+                "Also record every topic whose absolute name matches this regular expression "
+                "(re.search, as ros2 bag record --regex); the graph is then polled every "
+                "discovery_period_s. An invalid expression stops the recorder at start-up.",
+                ParameterType.PARAMETER_STRING,
+            ),
+        ),
+        "exclude_regex": (
+            "",
+            _descriptor(
+                "Never record topics whose absolute name matches this regular expression "
+                "(re.search, as ros2 bag record --exclude-regex), whatever selected them. Too "
+                "broad a pattern silently drops topics.",
+                ParameterType.PARAMETER_STRING,
+            ),
+        ),
+        "start_paused": (
+            False,
+            _descriptor(
+                "Start paused: messages are dropped until ~/resume is called.",
+                ParameterType.PARAMETER_BOOL,
+            ),
+        ),
+        "snapshot_duration_s": (
+            0.0,
+            _descriptor(
+                "Snapshot mode when > 0: keep only the last this many s of log time in memory "
+                "and write them as one bag file when ~/snapshot is called (or on ERROR with "
+                "snapshot_on_error). Memory grows with it (rate x message size x duration).",
+                ParameterType.PARAMETER_DOUBLE,
+                floating_point_range=[FloatingPointRange(from_value=0.0, to_value=3600.0)],
+            ),
+        ),
+        "snapshot_on_error": (
+            False,
+            _descriptor(
+                "In snapshot mode, also take a snapshot whenever a suite diagnostics status "
+                "(traction, vehicle) on 'diagnostics' turns ERROR; 'diagnostics' is recorded "
+                "then. Needs snapshot_duration_s > 0.",
+                ParameterType.PARAMETER_BOOL,
+            ),
+        ),
         "fsync": (
             False,
             _descriptor(
@@ -237,6 +298,11 @@ def declare_recorder_parameters(node: Node) -> RecorderConfig:
         qos_depth=int(values["qos_depth"]),
         fsync=bool(values["fsync"]),
         batch_period_s=float(values["batch_period_s"]),
+        topics_regex=str(values["topics_regex"]),
+        exclude_regex=str(values["exclude_regex"]),
+        start_paused=bool(values["start_paused"]),
+        snapshot_duration_s=float(values["snapshot_duration_s"]),
+        snapshot_on_error=bool(values["snapshot_on_error"]),
     )
 
 
@@ -323,7 +389,13 @@ class RecorderNode(Node):
     def _setup(self) -> None:
         self.config = declare_recorder_parameters(self)
         self._explicit = {self.resolve_topic_name(t) for t in self.config.topics}
-        self._exclude = [re.compile(p) for p in self.config.exclude]
+        self._diagnostics_topic = self.resolve_topic_name("diagnostics")
+        if self.config.snapshot_on_error and self._explicit:
+            self._explicit.add(self._diagnostics_topic)
+        # The exclude list applies when no topic is listed (as before topics_regex existed).
+        self._filter = TopicFilter(
+            self._explicit, self.config.topics_regex,
+            () if self._explicit else self.config.exclude, self.config.exclude_regex)
         self.writer = BagWriter(
             self.config.output,
             compression=self.config.compression,
@@ -341,6 +413,19 @@ class RecorderNode(Node):
         self._start_s = time.monotonic()
         self._warned_missing = False
         self._drain_enabled = True
+        # The batch being taken: (log time, receipt, topic, data, publish time); written in
+        # log-time order (see _take_batch).
+        self._batch: list[tuple] = []
+        #: Set when recording ends; the recorder process waits on it between batches.
+        self.wake = threading.Event()
+        self.paused = self.config.start_paused
+        #: Messages dropped because the recorder was paused.
+        self.dropped_while_paused = 0
+        self._snapshot = (SnapshotBuffer(self.config.snapshot_duration_s)
+                          if self.config.snapshot_duration_s > 0.0 else None)
+        self._episodes = ErrorEpisodes() if self.config.snapshot_on_error else None
+        #: Files written by snapshots, in order.
+        self.snapshots: list[Path] = []
         # Flushing and discovery run on wall time: with use_sim_time the node clock may stand
         # still (no /clock yet, paused simulation) while topics appear and data must reach disk.
         # Sim time: a message's log time is the sim time at its DDS receipt, the value of the
@@ -370,14 +455,20 @@ class RecorderNode(Node):
                                               clock=steady)
         self._discovery_timer = self.create_timer(self.config.discovery_period_s, self.discover,
                                                   clock=steady)
-        self.get_logger().info(f"recording to {self.writer.path} ({self.config.compression})")
+        for name, handler in (("~/pause", self._on_pause), ("~/resume", self._on_resume),
+                              ("~/split_bagfile", self._on_split),
+                              ("~/snapshot", self._on_snapshot)):
+            self.create_service(Trigger, name, handler)
+        mode = (f", snapshot mode: last {self.config.snapshot_duration_s} s"
+                if self._snapshot is not None else "")
+        paused = ", paused (call ~/resume)" if self.paused else ""
+        self.get_logger().info(
+            f"recording to {self.writer.path} ({self.config.compression}){mode}{paused}")
         self.discover()
 
     # ------------------------------------------------------------------ graph
     def _wanted(self, name: str) -> bool:
-        if self._explicit:
-            return name in self._explicit
-        return not any(p.fullmatch(name) or p.pattern == name for p in self._exclude)
+        return self._filter.wanted(name)
 
     def _own_topic(self, infos: list) -> bool:
         return bool(infos) and all(
@@ -394,7 +485,7 @@ class RecorderNode(Node):
                 if name in self._recorded or name in self._skipped or not self._wanted(name):
                     continue
                 infos = self.get_publishers_info_by_topic(name)
-                if not infos or (not self._explicit and self._own_topic(infos)):
+                if not infos or (not self._filter.explicit and self._own_topic(infos)):
                     continue
                 self._start_recording(name, types, infos)
             self._warn_missing()
@@ -433,8 +524,7 @@ class RecorderNode(Node):
         qos = qos_from_policies(adapt_request_to_offers(profiles), self.config.qos_depth)
 
         def callback(data: bytes, info: Any, topic: str = name) -> None:
-            self._on_message(topic, data, info)
-            self._drain_all()
+            self._take_batch((topic, data, info))
 
         self._recorded[name] = self.create_subscription(msg_class, name, callback, qos, raw=True)
         self.get_logger().info(f"recording {name} ({msgtype})")
@@ -461,7 +551,8 @@ class RecorderNode(Node):
                 self._early.append((topic, data, publish_time_ns))
                 self._write_early_if_stale()
                 return
-            self.writer.write(topic, data, log_time_ns, publish_time_ns)
+            self._batch.append((log_time_ns, received_ns or time.time_ns(), topic, data,
+                                publish_time_ns))
         except BagError as err:
             self._fail(str(err))
         except Exception as err:  # noqa: BLE001 - a subscription callback never raises
@@ -540,7 +631,7 @@ class RecorderNode(Node):
         early, self._early = self._early, []
         try:
             for topic, data, publish_time_ns in early:
-                self.writer.write(topic, data, log_time_ns, publish_time_ns)
+                self._store(topic, data, log_time_ns, publish_time_ns)
         except BagError as err:
             self._fail(str(err))
 
@@ -594,7 +685,141 @@ class RecorderNode(Node):
             self.get_logger().warning(f"queue draining disabled ({err}); the executor delivers "
                                       "every message instead")
 
+    def _take_batch(self, first: tuple | None = None) -> None:
+        """Take ``first`` and everything queued, and write it in log-time order.
+
+        Every message received (DDS receipt) before ``cutoff`` is in a queue or taken by now,
+        so the ones received before it are written, sorted by log time; later ones (received
+        while the queues were being taken) wait for the next batch. Log times in the file
+        therefore never go backwards, across topics and batches (rosbag2 writes in receipt
+        order too).
+        """
+        if self._closed:
+            return
+        cutoff_ns = time.time_ns()
+        if first is not None:
+            self._on_message(*first)
+        self._drain_all()
+        self._write_batch(cutoff_ns)
+
+    def _write_batch(self, cutoff_ns: int | None = None) -> None:
+        """Write the batch's messages received up to ``cutoff_ns`` (all for None)."""
+        if not self._batch:
+            return
+        if cutoff_ns is None:
+            ready, self._batch = self._batch, []
+        else:
+            ready = [m for m in self._batch if m[1] <= cutoff_ns]
+            self._batch = [m for m in self._batch if m[1] > cutoff_ns]
+        ready.sort(key=lambda m: (m[0], m[1]))
+        try:
+            for log_time_ns, _, topic, data, publish_time_ns in ready:
+                self._store(topic, data, log_time_ns, publish_time_ns)
+                if self._closed:
+                    return
+        except BagError as err:
+            self._fail(str(err))
+
+    def _store(self, topic: str, data: bytes, log_time_ns: int,
+               publish_time_ns: int | None) -> None:
+        """One dated message, in log-time order: dropped (paused), buffered or written."""
+        if self.paused:
+            self.dropped_while_paused += 1
+            return
+        if self._snapshot is None:
+            self.writer.write(topic, data, log_time_ns, publish_time_ns)
+            return
+        self._snapshot.add(topic, data, log_time_ns, publish_time_ns)
+        if self._episodes is not None and topic == self._diagnostics_topic:
+            statuses = self._statuses(data)
+            if statuses and self._episodes.update(statuses):
+                names = ", ".join(name for name, level in statuses if level == 2)
+                self.write_snapshot(f"ERROR on {names}")
+
+    def _statuses(self, data: bytes) -> list[tuple[str, int]]:
+        try:
+            msg = deserialize_message(data, _diagnostic_array())
+        except Exception as err:  # noqa: BLE001 - a bad message never stops recording
+            self.get_logger().warning(f"snapshot_on_error: unreadable diagnostics ({err})",
+                                      throttle_duration_sec=5.0)
+            return []
+        return [(s.name, s.level[0] if isinstance(s.level, bytes) else int(s.level))
+                for s in msg.status]
+
+    # ------------------------------------------------------------------ services
+    def write_snapshot(self, reason: str = "requested") -> Path | None:
+        """Write the snapshot buffer as one bag file; return it (None if the buffer is empty).
+
+        Raises
+        ------
+        ValueError
+            If snapshot mode is off.
+        """
+        if self._snapshot is None:
+            raise ValueError("snapshot mode is off (snapshot_duration_s is 0): nothing written")
+        messages = self._snapshot.take()
+        if not messages:
+            self.get_logger().warning(f"snapshot ({reason}): no message in the last "
+                                      f"{self.config.snapshot_duration_s} s, nothing written")
+            return None
+        try:
+            for m in messages:
+                self.writer.write(m.topic, m.data, m.log_time_ns, m.publish_time_ns)
+            path = self.writer.split()
+        except BagError as err:
+            self._fail(str(err))
+            return None
+        self.snapshots.append(path)
+        span = (messages[-1].log_time_ns - messages[0].log_time_ns) * 1e-9
+        self.get_logger().info(f"snapshot ({reason}): {len(messages)} messages over {span:.3f} s "
+                               f"written to {path}")
+        return path
+
+    def _on_pause(self, request, response):
+        self._take_batch()  # what was received before the call is kept
+        response.success = not self._closed
+        response.message = "paused" if not self.paused else "already paused"
+        self.paused = True
+        self.get_logger().info("recording paused")
+        return response
+
+    def _on_resume(self, request, response):
+        self._take_batch()  # what was received during the pause is dropped
+        response.success = not self._closed
+        response.message = "resumed" if self.paused else "not paused"
+        self.paused = False
+        self.get_logger().info(f"recording resumed ({self.dropped_while_paused} messages "
+                               "dropped while paused so far)")
+        return response
+
+    def _on_split(self, request, response):
+        self._take_batch()
+        try:
+            finished = self.writer.split()
+        except BagError as err:
+            self._fail(str(err))
+            finished = None
+        response.success = finished is not None
+        response.message = (f"finished {finished}" if finished is not None else
+                            "not split: the current file holds no message"
+                            if not self._closed else f"not recording: {self.error}")
+        self.get_logger().info(f"split_bagfile: {response.message}")
+        return response
+
+    def _on_snapshot(self, request, response):
+        self._take_batch()
+        try:
+            path = self.write_snapshot()
+        except ValueError as err:
+            self.get_logger().error(f"~/snapshot refused: {err}")
+            response.success, response.message = False, str(err)
+            return response
+        response.success = path is not None
+        response.message = str(path) if path is not None else "no message to snapshot"
+        return response
+
     def _on_flush_timer(self) -> None:
+        self._take_batch()
         if self._early:
             self._write_early_if_stale()
         try:
@@ -613,6 +838,7 @@ class RecorderNode(Node):
         if self._closed:
             return
         self._closed = True
+        self.wake.set()
         self.error = reason
         self.get_logger().error(f"recording stopped: {reason}")
         self._stop_ros()
@@ -627,7 +853,9 @@ class RecorderNode(Node):
         """Stop recording and close the bag (summary, indexes, metadata.yaml). Idempotent."""
         if self._closed:
             return
+        self._write_batch()  # everything taken so far, in log-time order
         self._closed = True
+        self.wake.set()
         try:
             self._stop_ros()
         except Exception:  # noqa: BLE001 - the context may already be shut down
@@ -650,22 +878,30 @@ class RecorderNode(Node):
         super().destroy_node()
 
 
+def _diagnostic_array():
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    return DiagnosticArray
+
+
 def spin(executor, node: RecorderNode, should_stop: Callable[[], bool],
-         timeout_s: float = 0.1) -> None:
+         timeout_s: float = 0.1, wake: threading.Event | None = None) -> None:
     """Spin ``executor`` (with ``node`` in it) until ``should_stop()`` or recording stops.
 
     After each pass that took messages it waits ``node.batch_period_s``, so the queues fill and
     the next pass takes a batch: one wake-up per batch instead of one per message (log times
-    are those of the DDS receipt, so the wait costs no accuracy). The recorder process and the
-    demo's recorder thread both spin this way.
+    are those of the DDS receipt, so the wait costs no accuracy). The wait is on ``wake``
+    (default ``node.wake``, set when recording ends), so a stop request that sets it ends the
+    wait at once. The recorder process and the demo's recorder thread both spin this way.
     """
+    wake = node.wake if wake is None else wake
     taken = node.writer.message_count
     while not should_stop() and not node.stopped.done():
         executor.spin_once(timeout_sec=timeout_s)
         if node.writer.message_count != taken:
             taken = node.writer.message_count
             if node.batch_period_s > 0.0:
-                time.sleep(node.batch_period_s)
+                wake.wait(node.batch_period_s)
 
 
 def main(args: list[str] | None = None) -> int:
@@ -678,8 +914,8 @@ def main(args: list[str] | None = None) -> int:
     # loop below ends and the bag is closed. (rclpy's handlers would raise KeyboardInterrupt
     # wherever the interpreter is, possibly in the middle of a write.)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop_requested: list[int] = []
-    previous = {sig: signal.signal(sig, lambda signum, _frame: stop_requested.append(signum))
+    stop_requested = threading.Event()
+    previous = {sig: signal.signal(sig, lambda signum, _frame: stop_requested.set())
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     node = None
     status = 0
@@ -687,7 +923,7 @@ def main(args: list[str] | None = None) -> int:
         node = RecorderNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        spin(executor, node, lambda: bool(stop_requested))
+        spin(executor, node, stop_requested.is_set, wake=stop_requested)
         status = 1 if node.error else 0
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -29,6 +29,19 @@ goes out at the first tick at which that has reached its log time, i.e. once
   ``use_sim_time:=true`` with ``publish_clock:=true`` keeps wall-clock pacing (the replay is
   then the graph's clock source itself).
 
+Controls (as ``ros2 bag play``; the ``rosbag2_interfaces`` services are not on PyPI, so they are
+``std_srvs/srv/Trigger`` and parameters here, see docs/recording.md): ``delay_s`` before the
+first message; ``wait_for_subscribers`` (every played topic has that many matched
+subscriptions before playback starts; after ``wait_for_subscribers_timeout_s`` the replay stops
+with one error line naming the unmatched topics); ``start_paused``; services ``~/pause``,
+``~/resume``, ``~/toggle_paused``, ``~/play_next`` (one message, while paused); ``rate`` and
+``seek_s`` (bag seconds from the bag start: continue from the first message at or after it)
+settable at run time; ``playback_duration_s`` / ``playback_until_s`` end playback early;
+``qos_profile_overrides_path`` (rosbag2's ``--qos-profile-overrides-path`` YAML). With stdin a
+terminal, space pauses and resumes, the right arrow plays the next message, up and down change
+the rate by 10 %, and one status line shows the bag time. The pacing rules themselves live in
+:mod:`omni_vehicle.bag.playback` (ROS-free).
+
 Usage::
 
     omni-vehicle replay --ros-args -p bag:=run1 -p rate:=2.0 -p topics:="[/cmd_vel]"
@@ -41,6 +54,8 @@ exit status 2; a topic whose message type is not installed is skipped with a war
 
 from __future__ import annotations
 
+import os
+import select
 import sys
 import time
 from dataclasses import dataclass
@@ -53,17 +68,32 @@ from rcl_interfaces.msg import (
     IntegerRange,
     ParameterDescriptor,
     ParameterType,
+    SetParametersResult,
 )
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    LivelinessPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+)
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
+from std_srvs.srv import Trigger
 
 from omni_vehicle.bag import BagError, BagReader
-from omni_vehicle.bag.qos import adapt_offer_to_recorded_offers, parse_qos_profiles
+from omni_vehicle.bag.playback import RATE_STEP, Playback, keyboard_actions, status_line
+from omni_vehicle.bag.qos import (
+    adapt_offer_to_recorded_offers,
+    load_qos_overrides,
+    parse_qos_profiles,
+)
 from omni_vehicle.nodes.recorder import import_message_type, qos_from_policies
 
 
@@ -85,6 +115,14 @@ class ReplayConfig:
     tick_period_s: float
     qos_depth: int
     follow_sim_time: bool = False
+    delay_s: float = 0.0
+    wait_for_subscribers: int = 0
+    wait_for_subscribers_timeout_s: float = 10.0
+    start_paused: bool = False
+    playback_duration_s: float = 0.0
+    playback_until_s: float = 0.0
+    qos_profile_overrides_path: str = ""
+    keyboard_controls: bool = True
 
     def __post_init__(self) -> None:
         if not self.bag:
@@ -93,6 +131,14 @@ class ReplayConfig:
             raise ValueError(f"rate must be > 0, got {self.rate}")
         if not self.start_offset_s >= 0.0:
             raise ValueError(f"start_offset_s must be >= 0 s, got {self.start_offset_s}")
+        for name in ("delay_s", "playback_duration_s", "playback_until_s"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"{name} must be >= 0 s, got {getattr(self, name)}")
+        if self.wait_for_subscribers < 0:
+            raise ValueError(f"wait_for_subscribers must be >= 0, got {self.wait_for_subscribers}")
+        if not self.wait_for_subscribers_timeout_s > 0.0:
+            raise ValueError("wait_for_subscribers_timeout_s must be > 0 s, got "
+                             f"{self.wait_for_subscribers_timeout_s}")
 
 
 def declare_replay_parameters(node: Node) -> ReplayConfig:
@@ -103,8 +149,8 @@ def declare_replay_parameters(node: Node) -> ReplayConfig:
     ValueError
         If a value is invalid; the message names the parameter and the rule.
     """
-    def desc(text: str, ptype: int, **kwargs: Any) -> ParameterDescriptor:
-        return ParameterDescriptor(description=text, type=ptype, read_only=True, **kwargs)
+    def desc(text: str, ptype: int, read_only: bool = True, **kwargs: Any) -> ParameterDescriptor:
+        return ParameterDescriptor(description=text, type=ptype, read_only=read_only, **kwargs)
 
     double, integer = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER
     specs = {
@@ -113,7 +159,9 @@ def declare_replay_parameters(node: Node) -> ReplayConfig:
                          ParameterType.PARAMETER_STRING)),
         "rate": (1.0, desc("Playback speed factor (2.0: twice as fast), of wall time or, when "
                            "following sim time, of node-clock time. Wrong values make "
-                           "everything downstream run faster or slower than recorded.", double,
+                           "everything downstream run faster or slower than recorded. "
+                           "Settable at run time: the timing follows the new rate from then "
+                           "on.", double, read_only=False,
                            floating_point_range=[FloatingPointRange(from_value=0.001,
                                                                     to_value=1000.0)])),
         "loop": (False, desc("Start again from the beginning after the last message.",
@@ -147,6 +195,44 @@ def declare_replay_parameters(node: Node) -> ReplayConfig:
                                 "to slow reliable subscribers.", integer,
                                 integer_range=[IntegerRange(from_value=1, to_value=100000,
                                                             step=1)])),
+        "delay_s": (0.0, desc("s (wall, or node-clock when following sim time) between the "
+                              "start (after wait_for_subscribers) and the first message.",
+                              double, floating_point_range=[FloatingPointRange(
+                                  from_value=0.0, to_value=3600.0)])),
+        "wait_for_subscribers": (0, desc(
+            "Matched subscriptions every played topic needs before playback starts. 0: start "
+            "at once, and a subscriber not yet matched by discovery misses the first messages.",
+            integer, integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)])),
+        "wait_for_subscribers_timeout_s": (10.0, desc(
+            "s to wait for wait_for_subscribers; then the replay stops with an error naming the "
+            "unmatched topics (nothing is played).", double,
+            floating_point_range=[FloatingPointRange(from_value=0.1, to_value=86400.0)])),
+        "start_paused": (False, desc("Start paused: ~/resume, ~/toggle_paused, ~/play_next or "
+                                     "the space key start the playback.",
+                                     ParameterType.PARAMETER_BOOL)),
+        "seek_s": (-1.0, desc(
+            "Set at run time to jump to this many s of bag time after the bag start: playback "
+            "continues from the first message at or after it. A time beyond the last message "
+            "is refused (one error line, playback unchanged). -1: no seek.", double,
+            read_only=False,
+            floating_point_range=[FloatingPointRange(from_value=-1.0, to_value=1e9)])),
+        "playback_duration_s": (0.0, desc("s of bag time played from the start (bag start + "
+                                          "start_offset_s); 0: to the end.", double,
+                                          floating_point_range=[FloatingPointRange(
+                                              from_value=0.0, to_value=1e9)])),
+        "playback_until_s": (0.0, desc("Bag time (s since the epoch, as the bag's log times) "
+                                       "after which nothing is played; 0: to the end. With "
+                                       "playback_duration_s the earlier end wins.", double,
+                                       floating_point_range=[FloatingPointRange(
+                                           from_value=0.0, to_value=1e10)])),
+        "qos_profile_overrides_path": ("", desc(
+            "YAML file of QoS profiles per topic in rosbag2's --qos-profile-overrides-path "
+            "format; they replace the recorded offers. A malformed file stops the replay at "
+            "start-up with one error line.", ParameterType.PARAMETER_STRING)),
+        "keyboard_controls": (True, desc(
+            "When stdin is a terminal: space pauses/resumes, right arrow plays the next "
+            "message, up/down change the rate; one status line on stderr.",
+            ParameterType.PARAMETER_BOOL)),
     }
     values = {name: node.declare_parameter(name, default, d).value
               for name, (default, d) in specs.items()}
@@ -162,6 +248,34 @@ def declare_replay_parameters(node: Node) -> ReplayConfig:
         tick_period_s=float(values["tick_period_s"]),
         qos_depth=int(values["qos_depth"]),
         follow_sim_time=use_sim_time and not bool(values["publish_clock"]),
+        delay_s=float(values["delay_s"]),
+        wait_for_subscribers=int(values["wait_for_subscribers"]),
+        wait_for_subscribers_timeout_s=float(values["wait_for_subscribers_timeout_s"]),
+        start_paused=bool(values["start_paused"]),
+        playback_duration_s=float(values["playback_duration_s"]),
+        playback_until_s=float(values["playback_until_s"]),
+        qos_profile_overrides_path=str(values["qos_profile_overrides_path"]),
+        keyboard_controls=bool(values["keyboard_controls"]),
+    )
+
+
+def _duration(value: dict) -> Duration:
+    total = int(value.get("sec", 0)) * 1_000_000_000 + int(value.get("nsec", 0))
+    return Duration(nanoseconds=0 if total >= 2**63 - 1 else total)  # 0: the rmw default
+
+
+def qos_from_profile(profile: dict) -> QoSProfile:
+    """An rclpy ``QoSProfile`` from a complete rosbag2 profile dict (QoS overrides)."""
+    return QoSProfile(
+        history=HistoryPolicy[profile["history"].upper()],
+        depth=int(profile["depth"]),
+        reliability=ReliabilityPolicy[profile["reliability"].upper()],
+        durability=DurabilityPolicy[profile["durability"].upper()],
+        deadline=_duration(profile["deadline"]),
+        lifespan=_duration(profile["lifespan"]),
+        liveliness=LivelinessPolicy[profile["liveliness"].upper()],
+        liveliness_lease_duration=_duration(profile["liveliness_lease_duration"]),
+        avoid_ros_namespace_conventions=bool(profile["avoid_ros_namespace_conventions"]),
     )
 
 
@@ -178,7 +292,10 @@ class ReplayNode(Node):
     config : ReplayConfig
         The validated parameters.
     finished : rclpy.task.Future
-        Completes when the last message is out (never with ``loop``).
+        Completes when the last message is out (never with ``loop``), or when
+        ``wait_for_subscribers`` timed out (then :attr:`error` says why).
+    playback : omni_vehicle.bag.playback.Playback
+        The pacing protocol (clock, pause, seek, rate).
     playback_start_ns : int or None
         S of the module docstring: pacing-clock time (monotonic wall ns, or node-clock ns when
         following sim time) at which the current pass through the bag started; None before.
@@ -188,17 +305,20 @@ class ReplayNode(Node):
         The publisher of each played topic.
     published : int
         Messages published so far.
+    error : str or None
+        Why the replay stopped without playing everything.
 
     Raises
     ------
     ValueError
-        For an invalid parameter.
+        For an invalid parameter or QoS overrides file.
     omni_vehicle.bag.BagError
         If the bag cannot be read.
     """
 
     def __init__(self, node_name: str = "replay", **kwargs: Any):
         super().__init__(node_name, **kwargs)
+        self._terminal = None
         try:
             self._setup()
         except BaseException:
@@ -207,12 +327,16 @@ class ReplayNode(Node):
 
     def _setup(self) -> None:
         self.config = declare_replay_parameters(self)
+        overrides = (load_qos_overrides(self.config.qos_profile_overrides_path)
+                     if self.config.qos_profile_overrides_path else {})
         reader = BagReader(self.config.bag)
         # Names are matched as recorded (absolute); "cmd_vel" also selects "/cmd_vel".
         wanted = {t if t.startswith("/") or t in reader.topics else f"/{t}"
                   for t in self.config.topics} or set(reader.topics)
         for name in sorted(wanted - set(reader.topics)):
             self.get_logger().warning(f"topic {name} is not in the bag {self.config.bag}")
+        for name in sorted(set(overrides) - (wanted & set(reader.topics))):
+            self.get_logger().warning(f"QoS override for {name}: not a played topic, ignored")
         self.skipped_topics: list[str] = []
         self.topic_publishers: dict[str, Any] = {}
         for name in sorted(wanted & set(reader.topics)):
@@ -223,30 +347,50 @@ class ReplayNode(Node):
                 self.get_logger().warning(
                     f"skipping {name}: message type {info.msgtype} is not installed")
                 continue
-            policies = adapt_offer_to_recorded_offers(
-                parse_qos_profiles(info.offered_qos_profiles))
-            self.topic_publishers[name] = self.create_publisher(
-                msg_class, name, qos_from_policies(policies, self.config.qos_depth))
+            if name in overrides:
+                qos = qos_from_profile(overrides[name])
+            else:
+                policies = adapt_offer_to_recorded_offers(
+                    parse_qos_profiles(info.offered_qos_profiles))
+                qos = qos_from_policies(policies, self.config.qos_depth)
+            self.topic_publishers[name] = self.create_publisher(msg_class, name, qos)
         start_ns = reader.start_time_ns + int(self.config.start_offset_s * 1e9)
         self._bag_start_ns = start_ns
+        self._bag_first_ns = reader.start_time_ns
         self._queue = [
             (m.log_time_ns, self.topic_publishers[m.topic], m.data)
             for m in reader.messages(list(self.topic_publishers))
             if m.log_time_ns >= start_ns
         ]
+        ends = []
+        if self.config.playback_duration_s > 0.0:
+            ends.append(start_ns + int(self.config.playback_duration_s * 1e9))
+        if self.config.playback_until_s > 0.0:
+            ends.append(int(self.config.playback_until_s * 1e9))
+        self.playback = Playback([t for t, _, _ in self._queue], start_ns, self.config.rate,
+                                 self.config.start_paused, min(ends) if ends else None,
+                                 self.config.loop)
         self._clock_pub = (self.create_publisher(ClockMsg, "/clock", 10)
                            if self.config.publish_clock else None)
         self._clock_period_ns = int(1e9 / self.config.clock_rate_hz)
         self._next_clock_ns = 0
-        self._index = 0
         self.playback_start_ns: int | None = None
         self.published = 0
+        self.error: str | None = None
         self.finished = Future()
+        self._ready_at_ns: int | None = None  # pacing time of the first message (after delay)
+        self._wait_since = time.monotonic()
+        for name, handler in (("~/pause", self._on_pause), ("~/resume", self._on_resume),
+                              ("~/toggle_paused", self._on_toggle),
+                              ("~/play_next", self._on_play_next)):
+            self.create_service(Trigger, name, handler)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         pacing = ("following the node clock (sim time)" if self.config.follow_sim_time
                   else "on the wall clock")
+        paused = ", paused" if self.config.start_paused else ""
         self.get_logger().info(
-            f"playing {len(self._queue)} messages on {len(self.topic_publishers)} topics from "
-            f"{self.config.bag} at rate {self.config.rate}, {pacing}")
+            f"playing {len(self.playback.times)} messages on {len(self.topic_publishers)} "
+            f"topics from {self.config.bag} at rate {self.config.rate}, {pacing}{paused}")
         # Following sim time, the timer runs on the node clock: it fires when /clock advances
         # (once per advance of at least tick_period_s), in the same executor pass as the other
         # sim-time timers, so a lockstep simulation sees the commands in the same periods as a
@@ -265,16 +409,46 @@ class ReplayNode(Node):
         The pacing clock is the monotonic wall clock, or the node clock when following sim
         time; before playback has started this is the bag start (plus ``start_offset_s``).
         """
-        if self.playback_start_ns is None:
-            return self._bag_start_ns
         now_ns = self._pacing_now_ns() if now_ns is None else now_ns
-        return self._bag_start_ns + int((now_ns - self.playback_start_ns) * self.config.rate)
+        return self.playback.clock.bag_time_ns(now_ns)
 
+    # ------------------------------------------------------------------ start conditions
+    def unmatched_topics(self) -> list[str]:
+        """Played topics with fewer than ``wait_for_subscribers`` matched subscriptions."""
+        need = self.config.wait_for_subscribers
+        return sorted(name for name, pub in self.topic_publishers.items()
+                      if pub.get_subscription_count() < need)
+
+    def _ready(self, now_ns: int) -> bool:
+        """True once the subscribers are matched and ``delay_s`` has passed."""
+        if self._ready_at_ns is None:
+            unmatched = self.unmatched_topics()
+            if unmatched:
+                waited = time.monotonic() - self._wait_since
+                if waited > self.config.wait_for_subscribers_timeout_s:
+                    self._stop(
+                        f"wait_for_subscribers: after {waited:.1f} s fewer than "
+                        f"{self.config.wait_for_subscribers} subscribers on "
+                        f"{', '.join(unmatched)}; nothing played")
+                return False
+            self._ready_at_ns = now_ns + int(self.config.delay_s * 1e9)
+        return now_ns >= self._ready_at_ns
+
+    def _stop(self, reason: str) -> None:
+        self._timer.cancel()
+        self.error = reason
+        self.get_logger().error(reason)
+        if not self.finished.done():
+            self.finished.set_result(self.published)
+
+    # ------------------------------------------------------------------ playing
     def _tick(self) -> None:
         try:
             now_ns = self._pacing_now_ns()
             if self.config.follow_sim_time and now_ns <= 0:
                 return  # sim time before the first /clock: the graph clock has not started
+            if not self._ready(now_ns):
+                return
             self._play(now_ns)
         except Exception as err:  # noqa: BLE001 - a timer callback never raises
             self.get_logger().error(f"replay tick failed: {err}", throttle_duration_sec=5.0)
@@ -282,41 +456,185 @@ class ReplayNode(Node):
     def _play(self, now_ns: int) -> None:
         if self.playback_start_ns is None:
             self.playback_start_ns = now_ns
-        now_bag_ns = self.bag_time_ns(now_ns)
         if self._clock_pub is not None and now_ns >= self._next_clock_ns:
-            self._clock_pub.publish(ClockMsg(clock=_time_msg(now_bag_ns)))
+            self._clock_pub.publish(ClockMsg(clock=_time_msg(self.bag_time_ns(now_ns))))
             self._next_clock_ns = now_ns + self._clock_period_ns
-        queue = self._queue
-        while self._index < len(queue) and queue[self._index][0] <= now_bag_ns:
-            _, publisher, data = queue[self._index]
-            publisher.publish(data)
-            self._index += 1
-            self.published += 1
-        if self._index >= len(queue):
-            if self.config.loop and queue:
-                self._index = 0
-                self.playback_start_ns = now_ns
-            else:
-                self._timer.cancel()
-                if not self.finished.done():
-                    self.get_logger().info(f"replay finished: {self.published} messages")
-                    self.finished.set_result(self.published)
+        played = self.playback.due(now_ns)
+        for index in played:
+            self._publish(index)
+        if played and self.config.loop and self.playback.index == 0:
+            self.playback_start_ns = now_ns  # the next pass starts here
+        self._check_finished()
+
+    def _publish(self, index: int) -> None:
+        _, publisher, data = self._queue[index]
+        publisher.publish(data)
+        self.published += 1
+
+    def _check_finished(self) -> None:
+        if self.playback.finished and not self.finished.done():
+            self._timer.cancel()
+            self.get_logger().info(f"replay finished: {self.published} messages")
+            self.finished.set_result(self.published)
+
+    # ------------------------------------------------------------------ controls
+    def pause(self) -> bool:
+        """Pause now (the next tick publishes nothing); False if already paused."""
+        if self.playback.clock.paused:
+            return False
+        self.playback.clock.pause(self._pacing_now_ns())
+        return True
+
+    def resume(self) -> bool:
+        """Resume from the message after the last one played; False if not paused."""
+        if not self.playback.clock.paused:
+            return False
+        self.playback.clock.resume(self._pacing_now_ns())
+        return True
+
+    def play_next(self) -> bool:
+        """While paused: publish exactly one message (the next); False if not possible."""
+        if self._ready_at_ns is None:
+            return False  # still waiting for subscribers
+        index = self.playback.play_next(self._pacing_now_ns())
+        if index is None:
+            return False
+        self._publish(index)
+        self._check_finished()
+        return True
+
+    def set_rate(self, rate: float) -> None:
+        """Change the rate from now on."""
+        self.playback.clock.set_rate(rate, self._pacing_now_ns())
+
+    def seek(self, offset_s: float) -> int:
+        """Continue from the first message at or after bag start + ``offset_s``.
+
+        Raises
+        ------
+        ValueError
+            If that is after the last message to play (playback unchanged).
+        """
+        return self.playback.seek(self._bag_first_ns + int(round(offset_s * 1e9)),
+                                  self._pacing_now_ns())
+
+    def _trigger(self, response, ok: bool, done: str, refused: str):
+        response.success = ok
+        response.message = done if ok else refused
+        return response
+
+    def _on_pause(self, request, response):
+        return self._trigger(response, self.pause(), "paused", "already paused")
+
+    def _on_resume(self, request, response):
+        return self._trigger(response, self.resume(), "resumed", "not paused")
+
+    def _on_toggle(self, request, response):
+        if self.playback.clock.paused:
+            return self._trigger(response, self.resume(), "resumed", "not paused")
+        return self._trigger(response, self.pause(), "paused", "already paused")
+
+    def _on_play_next(self, request, response):
+        ok = self.play_next()
+        return self._trigger(response, ok, f"played message {self.playback.index}",
+                             "play_next needs the replay paused, started and a message left")
+
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        for p in params:
+            try:
+                if p.name == "rate":
+                    self.set_rate(float(p.value))
+                    self.get_logger().info(f"rate {float(p.value)}")
+                elif p.name == "seek_s" and float(p.value) >= 0.0:
+                    index = self.seek(float(p.value))
+                    self.get_logger().info(f"seek to {float(p.value)} s: message {index}")
+            except (ValueError, TypeError) as err:
+                self.get_logger().error(f"{p.name} refused: {err}")
+                return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
+
+    # ------------------------------------------------------------------ terminal
+    def enable_keyboard(self, fd: int, out=sys.stderr) -> bool:
+        """Read keys from terminal ``fd`` (cbreak mode) and show one status line on ``out``."""
+        try:
+            import termios
+            import tty
+
+            saved = termios.tcgetattr(fd)
+            tty.setcbreak(fd)
+        except (ImportError, OSError) as err:
+            self.get_logger().warning(f"keyboard controls unavailable: {err}")
+            return False
+        self._terminal = (fd, saved, out)
+        self._key_timer = self.create_timer(0.05, self._on_keys,
+                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
+        out.write("replay: space pause/resume, right arrow next message, up/down rate\n")
+        return True
+
+    def _on_keys(self) -> None:
+        fd, _, out = self._terminal
+        try:
+            data = b""
+            while select.select([fd], [], [], 0.0)[0]:
+                chunk = os.read(fd, 64)
+                if not chunk:
+                    break
+                data += chunk
+            for action in keyboard_actions(data):
+                if action == "toggle_paused":
+                    _ = self.resume() or self.pause()
+                elif action == "play_next":
+                    self.play_next()
+                else:
+                    rate = self.playback.clock.rate * (RATE_STEP if action == "faster"
+                                                       else 1.0 / RATE_STEP)
+                    self.set_parameters([Parameter("rate", value=min(max(rate, 0.001),
+                                                                     1000.0))])
+            clock = self.playback.clock
+            out.write("\r" + status_line(self.bag_time_ns(), self._bag_start_ns, clock.rate,
+                                         clock.paused, self.published, len(self._queue))
+                      + "\x1b[K")
+            out.flush()
+        except Exception as err:  # noqa: BLE001 - a timer callback never raises
+            self.get_logger().error(f"keyboard controls: {err}", throttle_duration_sec=5.0)
+
+    def destroy_node(self) -> None:
+        """Restore the terminal, then destroy the node."""
+        if self._terminal is not None:
+            import termios
+
+            fd, saved, out = self._terminal
+            self._terminal = None
+            try:
+                termios.tcsetattr(fd, termios.TCSADRAIN, saved)
+                out.write("\n")
+            except (OSError, ValueError):
+                pass
+        super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> int:
     """Play the bag until it ends (or forever with ``loop``); return the exit status.
 
-    0 when the bag has been played or on SIGINT/SIGTERM, 2 if it could not start (missing,
-    corrupt bag or bad parameter: one ``replay: error:`` line on stderr).
+    0 when the bag has been played or on SIGINT/SIGTERM, 1 if ``wait_for_subscribers`` timed
+    out, 2 if it could not start (missing, corrupt bag, bad parameter or QoS overrides file:
+    one ``replay: error:`` line on stderr).
     """
     rclpy.init(args=args)
     node = None
     status = 0
     try:
         node = ReplayNode()
+        if node.config.keyboard_controls and sys.stdin.isatty():
+            node.enable_keyboard(sys.stdin.fileno())
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin_until_future_complete(node.finished)
+        # A deadline on every wait: the loop also ends when the context is shut down.
+        while rclpy.ok() and not node.finished.done():
+            executor.spin_until_future_complete(node.finished, timeout_sec=0.1)
+        if node.error:
+            print(f"replay: error: {node.error}", file=sys.stderr)
+            status = 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (BagError, ValueError, ParameterException, NameValidationException) as err:
