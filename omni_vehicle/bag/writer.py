@@ -307,6 +307,7 @@ class BagWriter:
         """
         if self._closed:
             return self._metadata()
+        self._guard(self._drop_empty_last_file)
         self._guard(self._finish_file)
         self._closed = True
         meta = self._metadata()
@@ -446,6 +447,15 @@ class BagWriter:
             os.fsync(current.stream.fileno())
         self._pending = 0
         self._last_flush = time.monotonic()
+
+    def _drop_empty_last_file(self) -> None:
+        """After a split (or snapshot), a new file that never got a message is not kept."""
+        current = self._file
+        if current is None or current.count or not self._closed_files:
+            return
+        current.stream.close()
+        current.path.unlink()
+        self._file = None
 
     def _finish_file(self) -> None:
         current = self._file

@@ -421,6 +421,8 @@ class RecorderNode(Node):
         self.paused = self.config.start_paused
         #: Messages dropped because the recorder was paused.
         self.dropped_while_paused = 0
+        #: Messages dated and handed on (written, buffered for a snapshot, or dropped paused).
+        self.messages_taken = 0
         self._snapshot = (SnapshotBuffer(self.config.snapshot_duration_s)
                           if self.config.snapshot_duration_s > 0.0 else None)
         self._episodes = ErrorEpisodes() if self.config.snapshot_on_error else None
@@ -723,6 +725,7 @@ class RecorderNode(Node):
     def _store(self, topic: str, data: bytes, log_time_ns: int,
                publish_time_ns: int | None) -> None:
         """One dated message, in log-time order: dropped (paused), buffered or written."""
+        self.messages_taken += 1
         if self.paused:
             self.dropped_while_paused += 1
             return
