@@ -175,8 +175,10 @@ class Playback:
             self.clock.jump(self.bag_start_ns, now_ns)
         return index
 
-    def seek(self, bag_ns: int, now_ns: int) -> int:
+    def seek(self, bag_ns: int, now_ns: int, origin_ns: int | None = None) -> int:
         """Continue from the first message at or after bag time ``bag_ns``; return its index.
+
+        ``origin_ns`` (default ``bag_start_ns``) is the time the error message counts from.
 
         Raises
         ------
@@ -184,8 +186,9 @@ class Playback:
             If ``bag_ns`` is after the last message to play (nothing changes then).
         """
         if not self.times or bag_ns > self.times[-1]:
-            last = (self.times[-1] - self.bag_start_ns) * 1e-9 if self.times else 0.0
-            raise ValueError(f"seek to {(bag_ns - self.bag_start_ns) * 1e-9:.3f} s is beyond "
+            origin = self.bag_start_ns if origin_ns is None else int(origin_ns)
+            last = (self.times[-1] - origin) * 1e-9 if self.times else 0.0
+            raise ValueError(f"seek to {(bag_ns - origin) * 1e-9:.3f} s is beyond "
                              f"the last message to play ({last:.3f} s)")
         self.index = bisect.bisect_left(self.times, bag_ns)
         # the message at the seek time is due at once, not one tick later

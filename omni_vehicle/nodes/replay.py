@@ -516,7 +516,7 @@ class ReplayNode(Node):
             If that is after the last message to play (playback unchanged).
         """
         return self.playback.seek(self._bag_first_ns + int(round(offset_s * 1e9)),
-                                  self._pacing_now_ns())
+                                  self._pacing_now_ns(), origin_ns=self._bag_first_ns)
 
     def _trigger(self, response, ok: bool, done: str, refused: str):
         response.success = ok
