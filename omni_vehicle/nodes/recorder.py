@@ -61,6 +61,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
 
 from omni_vehicle.bag import BagError, BagWriter, qos_profile, type_description_hash
+from omni_vehicle.bag.batch import LogTimeBatch
 from omni_vehicle.bag.qos import adapt_request_to_offers
 from omni_vehicle.bag.snapshot import ErrorEpisodes, SnapshotBuffer
 from omni_vehicle.bag.topic_filter import TopicFilter, compile_regex
@@ -413,9 +414,8 @@ class RecorderNode(Node):
         self._start_s = time.monotonic()
         self._warned_missing = False
         self._drain_enabled = True
-        # The batch being taken: (log time, receipt, topic, data, publish time); written in
-        # log-time order (see _take_batch).
-        self._batch: list[tuple] = []
+        # The batch being taken, written in log-time order (omni_vehicle.bag.batch).
+        self._batch = LogTimeBatch()
         #: Set when recording ends; the recorder process waits on it between batches.
         self.wake = threading.Event()
         self.paused = self.config.start_paused
@@ -553,8 +553,8 @@ class RecorderNode(Node):
                 self._early.append((topic, data, publish_time_ns))
                 self._write_early_if_stale()
                 return
-            self._batch.append((log_time_ns, received_ns or time.time_ns(), topic, data,
-                                publish_time_ns))
+            self._batch.add(log_time_ns, received_ns or time.time_ns(),
+                            (topic, data, publish_time_ns))
         except BagError as err:
             self._fail(str(err))
         except Exception as err:  # noqa: BLE001 - a subscription callback never raises
@@ -690,11 +690,9 @@ class RecorderNode(Node):
     def _take_batch(self, first: tuple | None = None) -> None:
         """Take ``first`` and everything queued, and write it in log-time order.
 
-        Every message received (DDS receipt) before ``cutoff`` is in a queue or taken by now,
-        so the ones received before it are written, sorted by log time; later ones (received
-        while the queues were being taken) wait for the next batch. Log times in the file
-        therefore never go backwards, across topics and batches (rosbag2 writes in receipt
-        order too).
+        The messages received before the take started are written sorted by log time, later
+        ones wait for the next batch (:mod:`omni_vehicle.bag.batch`): log times in the file
+        never go backwards, across topics and batches.
         """
         if self._closed:
             return
@@ -706,16 +704,10 @@ class RecorderNode(Node):
 
     def _write_batch(self, cutoff_ns: int | None = None) -> None:
         """Write the batch's messages received up to ``cutoff_ns`` (all for None)."""
-        if not self._batch:
+        if not len(self._batch):
             return
-        if cutoff_ns is None:
-            ready, self._batch = self._batch, []
-        else:
-            ready = [m for m in self._batch if m[1] <= cutoff_ns]
-            self._batch = [m for m in self._batch if m[1] > cutoff_ns]
-        ready.sort(key=lambda m: (m[0], m[1]))
         try:
-            for log_time_ns, _, topic, data, publish_time_ns in ready:
+            for log_time_ns, _, (topic, data, publish_time_ns) in self._batch.ready(cutoff_ns):
                 self._store(topic, data, log_time_ns, publish_time_ns)
                 if self._closed:
                     return

@@ -120,5 +120,6 @@ def test_keyboard_bytes_become_actions_and_the_status_is_one_line():
 
 def test_playback_modules_do_not_import_rclpy():
     code = ("import sys, omni_vehicle.bag.playback, omni_vehicle.bag.snapshot, "
-            "omni_vehicle.bag.topic_filter; assert 'rclpy' not in sys.modules")
+            "omni_vehicle.bag.topic_filter, omni_vehicle.bag.batch; "
+            "assert 'rclpy' not in sys.modules")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)

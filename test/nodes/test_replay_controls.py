@@ -8,11 +8,13 @@ until a service answers, a message arrives or the replay finishes, with deadline
 
 from __future__ import annotations
 
+import io
+import os
 import subprocess
 import sys
 
 import pytest
-from harness import spin_for, spin_until
+from harness import NodeProcess, spin_for, spin_until
 
 pytest.importorskip("rclpy")
 
@@ -76,6 +78,21 @@ def test_wait_for_subscribers_delivers_every_message_to_a_subscriber_started_jus
     spin_until(executor, replay.finished, 15.0, "the replay to finish")
     spin_until(executor, lambda: len(got) == 10, 5.0, "all ten messages")
     assert got == list(range(10)) and replay.error is None
+
+
+def test_replay_process_waits_for_a_subscriber_started_just_before(executor, ros_context,
+                                                                  tmp_path):
+    bag = talker_bag(tmp_path / "talker", "/wfs_proc_chatter")
+    node, got = probe(ros_context, "/wfs_proc_chatter", "wfs_proc_probe")
+    executor.add_node(node)
+    argv = [sys.executable, "-m", "omni_vehicle.nodes.replay", "--ros-args", "-p",
+            f"bag:={bag}", "-p", "wait_for_subscribers:=1"]
+    with NodeProcess(argv, tmp_path / "replay.log") as replay:
+        spin_until(executor, lambda: len(got) == 10 or not replay.alive(), 60.0,
+                   "the replay process to play or exit")
+        spin_until(executor, lambda: len(got) == 10, 5.0, "all ten messages")
+        assert replay.proc.wait(timeout=30.0) == 0, replay.output()
+    assert got == list(range(10))
 
 
 def test_wait_for_subscribers_times_out_naming_the_unmatched_topics(executor, ros_context,
@@ -188,3 +205,30 @@ def test_a_malformed_overrides_file_is_one_error_line_and_exit_2(tmp_path):
     assert result.returncode == 2, result.stderr
     lines = [line for line in result.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and "reliability must be one of" in lines[0], result.stderr
+
+
+def test_keyboard_right_arrow_steps_up_raises_the_rate_and_space_resumes(executor, ros_context,
+                                                                         tmp_path):
+    bag = talker_bag(tmp_path / "talker", "/kb_chatter", n=5, step_ns=1_000_000_000)
+    master, terminal = os.openpty()  # a terminal the test types into
+    out = io.StringIO()
+    replay = replay_node(ros_context, bag, start_paused=True)
+    try:
+        assert replay.enable_keyboard(terminal, out=out)
+        executor.add_node(replay)
+        os.write(master, b"\x1b[C")  # right arrow: the next message
+        spin_until(executor, lambda: replay.published == 1, 10.0, "one message")
+        os.write(master, b"\x1b[A")  # up: 10 % faster
+        spin_until(executor, lambda: replay.playback.clock.rate != 1.0, 10.0, "a rate change")
+        assert replay.playback.clock.rate == pytest.approx(1.1)
+        assert replay.get_parameter("rate").value == pytest.approx(1.1)
+        os.write(master, b" ")  # space: resume
+        spin_until(executor, lambda: not replay.playback.clock.paused, 10.0, "resume")
+        assert replay.published == 1
+        status = out.getvalue().split("\n", 1)[1]  # after the one help line
+        assert "\n" not in status and "\r[paused ] bag time" in status and "1/5" in status
+    finally:
+        executor.remove_node(replay)
+        replay.destroy_node()
+        os.close(master)
+        os.close(terminal)
