@@ -7,13 +7,23 @@ wall clock; with ``use_sim_time`` the sim time at that receipt, i.e. the value o
 clock's receipts), so log times do not depend on when the recorder got to run; messages received
 before the first ``/clock`` are held and logged at it (at the node clock if none comes in 1 s).
 The publish time is the writer's source stamp. The recorder process takes what has queued on all
-topics at once and then waits ``batch_period_s``, so a flood costs one wake-up per batch.
+topics at once and then waits ``batch_period_s`` (on an event a stop request sets), so a flood
+costs one wake-up per batch; each batch is written in log-time order
+(:mod:`omni_vehicle.bag.batch`), so log times in a file never go backwards.
 Each topic is subscribed with a QoS every publisher matches (reliable and
 transient local only where all publishers offer them, as rosbag2 does). With ``topics`` empty,
 every topic in the graph is recorded and the graph is polled every ``discovery_period_s`` for
 new ones. SIGINT, SIGTERM or shutdown close the bag (summary, indexes, ``metadata.yaml``); after
 SIGKILL, ``omni-vehicle bag recover <bag>`` restores everything flushed (at most
 ``flush_period_s`` is lost). A write error (disk full) stops recording with one clear message.
+
+Controls, as ``ros2 bag record`` (``std_srvs/srv/Trigger`` services, since
+``rosbag2_interfaces`` is not on PyPI; see docs/recording.md): ``topics_regex`` and
+``exclude_regex`` beside the lists (:mod:`omni_vehicle.bag.topic_filter`); ``start_paused``,
+``~/pause``, ``~/resume`` (messages received while paused are dropped); ``~/split_bagfile``;
+snapshot mode (``snapshot_duration_s`` > 0: only the last seconds are kept in memory and written
+as one split file by ``~/snapshot`` or, with ``snapshot_on_error``, at each suite diagnostics
+ERROR episode; :mod:`omni_vehicle.bag.snapshot`).
 
 Usage::
 

@@ -617,8 +617,8 @@ def main(args: list[str] | None = None) -> int:
     """Play the bag until it ends (or forever with ``loop``); return the exit status.
 
     0 when the bag has been played or on SIGINT/SIGTERM, 1 if ``wait_for_subscribers`` timed
-    out, 2 if it could not start (missing, corrupt bag, bad parameter or QoS overrides file:
-    one ``replay: error:`` line on stderr).
+    out (the logged error line names the unmatched topics), 2 if it could not start (missing,
+    corrupt bag, bad parameter or QoS overrides file: one ``replay: error:`` line on stderr).
     """
     rclpy.init(args=args)
     node = None
@@ -632,8 +632,7 @@ def main(args: list[str] | None = None) -> int:
         # A deadline on every wait: the loop also ends when the context is shut down.
         while rclpy.ok() and not node.finished.done():
             executor.spin_until_future_complete(node.finished, timeout_sec=0.1)
-        if node.error:
-            print(f"replay: error: {node.error}", file=sys.stderr)
+        if node.error:  # already logged, one line
             status = 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -106,6 +106,17 @@ def test_wait_for_subscribers_times_out_naming_the_unmatched_topics(executor, ro
     assert "/wfs_nobody_listens" in replay.error and "nothing played" in replay.error
 
 
+def test_replay_process_whose_subscribers_never_come_exits_1_naming_the_topic(tmp_path):
+    bag = talker_bag(tmp_path / "talker", "/wfs_proc_nobody", n=2)
+    result = subprocess.run(
+        [sys.executable, "-m", "omni_vehicle.nodes.replay", "--ros-args", "-p", f"bag:={bag}",
+         "-p", "wait_for_subscribers:=1", "-p", "wait_for_subscribers_timeout_s:=0.5"],
+        capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+    assert result.returncode == 1, result.stderr
+    errors = [line for line in (result.stdout + result.stderr).splitlines() if "ERROR" in line]
+    assert len(errors) == 1 and "/wfs_proc_nobody" in errors[0], result.stderr
+
+
 def test_pause_resume_and_play_next(executor, ros_context, tmp_path):
     bag = talker_bag(tmp_path / "talker", "/ctl_chatter", n=20, step_ns=20_000_000)
     node, got = probe(ros_context, "/ctl_chatter", "ctl_probe")
