@@ -272,6 +272,24 @@ class BagWriter:
             return
         self._guard(self._flush)
 
+    def split(self) -> Path | None:
+        """Finish the current file and continue in a new ``_<n>.mcap`` (``~/split_bagfile``).
+
+        Returns the finished file, or None if it held no message (then nothing changes).
+
+        Raises
+        ------
+        BagError
+            If the writer is closed or a file cannot be written.
+        """
+        self._check_open()
+        if self._file is None or self._file.count == 0:
+            return None
+        path = self._file.path
+        self._guard(self._finish_file)
+        self._open_file()
+        return path
+
     def flush_if_due(self) -> None:
         """:meth:`flush` if ``flush_period_s`` has passed since the last flush."""
         if time.monotonic() - self._last_flush >= self.flush_period_s:
@@ -289,6 +307,7 @@ class BagWriter:
         """
         if self._closed:
             return self._metadata()
+        self._guard(self._drop_empty_last_file)
         self._guard(self._finish_file)
         self._closed = True
         meta = self._metadata()
@@ -428,6 +447,15 @@ class BagWriter:
             os.fsync(current.stream.fileno())
         self._pending = 0
         self._last_flush = time.monotonic()
+
+    def _drop_empty_last_file(self) -> None:
+        """After a split (or snapshot), a new file that never got a message is not kept."""
+        current = self._file
+        if current is None or current.count or not self._closed_files:
+            return
+        current.stream.close()
+        current.path.unlink()
+        self._file = None
 
     def _finish_file(self) -> None:
         current = self._file
