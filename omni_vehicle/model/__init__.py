@@ -2,7 +2,8 @@
 
 Floors: :mod:`.vehicle` (validated parameters, YAML) -> :mod:`.geometry` (the one owner of the
 pod rows) -> :mod:`.kinematics`, :mod:`.loads`, :mod:`.tire`, :mod:`.dynamics`, :mod:`.motors` ->
-:mod:`.simulator`. Conventions are those of ``../shared/ERRATA.md``: body frame x forward, y left;
+:mod:`.simulator`. Equations: "Modeling of a holonomic omni-directional vehicle with
+conventional tires", as corrected in ``docs/model.md``. Conventions: body frame x forward, y left;
 beta_i counter-clockwise from the radial direction; a positive wheel rate rolls along +h_i;
 multipliers are ground forces on the wheels, lambda_roll along +h_i, lambda_lat along +n_i.
 """

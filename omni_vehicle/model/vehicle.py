@@ -2,8 +2,9 @@
 
 A :class:`Vehicle` is N >= 3 :class:`Pod` s (powered casters, each a steering motor and a wheel
 motor) on a rigid chassis carrying a payload. Every field is SI with the unit in its name. The
-defaults are the vehicle of ``../shared/ERRATA.md`` ("Default vehicle"): the paper's 5000 lb
-machine (four 250 lb pods) with its 10,000 lb payload.
+defaults are the vehicle of ``docs/model.md`` ("Default vehicle"): the 5000 lb machine (four
+250 lb pods) with its 10,000 lb payload of the paper "Modeling of a holonomic omni-directional
+vehicle with conventional tires".
 
 Validation happens in ``__post_init__``: a wrong value raises :class:`ValueError` naming the
 field, the value and the rule (``"pods[2].offset_m must be > 0, got -0.1"``); unknown YAML keys

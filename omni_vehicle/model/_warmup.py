@@ -1,0 +1,174 @@
+"""Cold start of the compiled model: is the numba cache warm, and warming it.
+
+Every kernel of the model is compiled by numba with ``cache=True``: the first start on a machine
+compiles them (tens of seconds), later starts load the machine code from the cache. This module
+lets a program say so before it happens (:func:`compile_notice`) and lets an installer pay the
+compile once, up front (:func:`warm_up`; ``./run`` calls it when it sets up the venv, and
+``python -m omni_vehicle.model._warmup`` does it by hand).
+
+Where the cache lives is numba's rule: ``$NUMBA_CACHE_DIR`` if set; else ``__pycache__`` beside
+the model's sources if that is writable; else a per-user cache directory (``~/.cache/numba``, or
+``$XDG_CACHE_HOME/numba``, under the sources' absolute path), so a read-only install location
+works too. :func:`is_cached` asks each kernel's own numba cache (the one numba will read, in
+whichever of these places) whether it holds machine code for the kernel's current source: an
+index is valid only for the source file's modification time and size and numba's version, so an
+edited or reinstalled model, a new numba or an emptied cache directory all read as cold.
+
+The kernels checked are the model's entry kernels: every compiled function of
+``omni_vehicle.model`` that Python calls directly (``jit``; the ``ijit`` helpers are inlined into
+them and have no cache entries of their own). :func:`warm_up` runs every one of them once; a
+test checks that after it :func:`is_cached` is true, so a new kernel cannot be forgotten here.
+
+Private module (numpy/numba only, no ROS): it reads numba's cache objects (``_cache``), which
+is numba's internal API; if that changes, :func:`is_cached` answers False (a notice too many,
+never a crash).
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+
+import numpy as np
+
+#: Modules holding the model's compiled kernels.
+KERNEL_MODULES = (
+    "omni_vehicle.model._stepper",
+    "omni_vehicle.model.dynamics",
+    "omni_vehicle.model.geometry",
+    "omni_vehicle.model.kinematics",
+    "omni_vehicle.model.loads",
+    "omni_vehicle.model.tire",
+)
+
+#: Wall time of a cold compile of every kernel (:func:`warm_up` on an empty cache), rounded up:
+#: 26 s measured on 2026-12-17 on the project's 2-vCPU machine (one Simulator.step() 2.2 us);
+#: the same machine has shown 16-30 s as its speed changed.
+COLD_COMPILE_S = 30
+
+NOTICE = "compiling the vehicle model (first start on this machine, about {seconds} s)"
+
+
+def entry_kernels() -> list:
+    """The model's compiled entry kernels (numba dispatchers with ``cache=True``, not inlined).
+
+    Returns
+    -------
+    list of numba dispatchers, sorted by module and name.
+    """
+    from numba.core.registry import CPUDispatcher
+
+    found = []
+    for name in KERNEL_MODULES:
+        module = importlib.import_module(name)
+        for attr in sorted(vars(module)):
+            obj = getattr(module, attr)
+            if (isinstance(obj, CPUDispatcher) and obj.__module__ == name
+                    and type(obj._cache).__name__ != "NullCache"  # cache=True
+                    and obj.targetoptions.get("inline", "never") == "never"):
+                found.append(obj)
+    return found
+
+
+def _has_cached_code(dispatcher) -> bool:
+    """True if the dispatcher's numba cache has a valid index with at least one overload."""
+    cache = dispatcher._cache
+    index = cache._cache_file._load_index()  # {} when missing, stale or of another numba
+    return bool(index)
+
+
+def is_cached() -> bool:
+    """True if every entry kernel of the model has machine code in numba's cache.
+
+    Cheap (reads one small index file per kernel; compiles nothing). False when anything is
+    missing or stale, and when numba's cache objects cannot be read at all.
+    """
+    try:
+        kernels = entry_kernels()
+        return bool(kernels) and all(_has_cached_code(k) for k in kernels)
+    except Exception:  # numba internals changed: say "cold", never fail a start-up
+        return False
+
+
+def compile_notice() -> str | None:
+    """The line to log before the first use of the model, or None when the cache is warm.
+
+    Returns
+    -------
+    str or None
+        ``"compiling the vehicle model (first start on this machine, about 30 s)"`` when
+        :func:`is_cached` is false, else None.
+    """
+    if is_cached():
+        return None
+    return NOTICE.format(seconds=COLD_COMPILE_S)
+
+
+def warm_up() -> float:
+    """Compile (or load) every entry kernel of the model; return the wall time taken, s.
+
+    Runs, on the default vehicle: one :class:`Simulator` step, one :class:`BatchSimulator` step
+    (one thread), :class:`InverseKinematics`, :func:`inverse_kinematics`,
+    :func:`forward_kinematics`, :func:`pod_frames`, :func:`wheel_loads`,
+    :func:`tire_resistance`, :func:`solve_dynamics` and :func:`reduced_dynamics`. With a warm
+    cache this takes about a second (loading); cold, about :data:`COLD_COMPILE_S`.
+    """
+    t0 = time.perf_counter()
+    from . import (
+        BatchSimulator,
+        InverseKinematics,
+        Simulator,
+        Vehicle,
+        forward_kinematics,
+        inverse_kinematics,
+        pod_frames,
+        reduced_dynamics,
+        solve_dynamics,
+        tire_resistance,
+        wheel_loads,
+    )
+
+    vehicle = Vehicle.default()
+    n = vehicle.n_pods
+    zeros = np.zeros(n)
+    twist = np.array([0.1, 0.0, 0.0])
+    Simulator(vehicle).step()
+    batch = BatchSimulator(vehicle, 2, threads=1)
+    batch.step()
+    batch.close()
+    beta_dot, phi_dot = InverseKinematics(vehicle)(twist, zeros)
+    inverse_kinematics(vehicle, twist, zeros)
+    forward_kinematics(vehicle, zeros, beta_dot, phi_dot)
+    pod_frames(vehicle, zeros)
+    loads = wheel_loads(vehicle, zeros)
+    tire_resistance(vehicle, loads, phi_dot, zeros)
+    u = np.concatenate([twist, beta_dot, phi_dot])
+    solve_dynamics(vehicle, zeros, u, zeros, zeros, np.zeros(3))
+    reduced_dynamics(vehicle, zeros, twist, zeros, zeros, np.zeros(3))
+    return time.perf_counter() - t0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m omni_vehicle.model._warmup``: warm the cache, saying so in one line.
+
+    Prints the :func:`compile_notice` line (or that the model is already compiled) before the
+    work, so a user knows why the next seconds pass; exit status 1 (and a line on stderr) if
+    numba's cache is still cold afterwards (no writable cache directory).
+    """
+    del argv
+    notice = compile_notice()
+    print(f"omni_vehicle: {notice or 'the vehicle model is already compiled for this machine'}",
+          flush=True)
+    if notice is None:
+        return 0
+    seconds = warm_up()
+    if not is_cached():
+        print(f"omni_vehicle: warm-up ran in {seconds:.0f} s but numba's cache is still cold "
+              "(no writable cache directory?); every start will compile", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
