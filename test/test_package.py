@@ -1,5 +1,6 @@
 """The package as a user installs it: ROS-free boundary, CLI, colcon / ros2-run layout."""
 
+import functools
 import os
 import signal
 import subprocess
@@ -122,3 +123,172 @@ def test_colcon_installed_plant_publishes_and_exits_cleanly_on_sigint(
         assert len(got[-1].name) == 8
         code = plant.stop(signal.SIGINT)
     assert code == 0, plant.output()
+
+
+def test_colcon_installed_executables_run_on_the_interpreter_that_built_them(colcon_install):
+    # The full-ROS install path builds with the venv's interpreter (`python -m colcon build`) so
+    # that `ros2 run` starts the nodes on it and finds the pip step's packages: the
+    # executables' shebang names the building interpreter.
+    exe = colcon_install / "lib" / "omni_vehicle" / "plant"
+    first = exe.read_text().splitlines()[0]
+    assert first.startswith("#!") and Path(first[2:].split()[0]) == Path(sys.executable), first
+
+
+# -- declared dependencies --------------------------------------------------------------------
+
+#: Import name -> PyPI distribution where they differ (others: the import name, "_" -> "-").
+DISTRIBUTIONS = {
+    "yaml": "PyYAML",
+    "mcap_ros2": "mcap-ros2-support",
+    "foxglove": "foxglove-sdk",
+    "PIL": "pillow",
+    "dateutil": "python-dateutil",
+}
+
+#: Python rosdep keys of package.xml, checked against rosdistro's rosdep/python.yaml (commit
+#: 8468e88, 2026-08-22) on 2026-12-17. Keys for the other engineers' dependencies too:
+#: python3-tqdm, python3-websockets and python3-rich exist; foxglove-sdk and distributed
+#: have none (pip only). A key not listed here must be checked the same way before it is added.
+ROSDEP_PYTHON_KEYS = {
+    "python3-numpy", "python3-yaml", "python3-matplotlib", "python3-scipy", "python3-numba",
+    "python3-pytest", "python3-pytest-timeout", "python3-hypothesis", "python3-tqdm",
+    "python3-websockets", "python3-rich", "mcap-ros2-support",
+}
+
+
+def normalize(dist: str) -> str:
+    """PEP 503 name: lower case, runs of -_. as one '-'."""
+    import re
+
+    return re.sub(r"[-_.]+", "-", dist).lower()
+
+
+def distribution_of(module: str) -> str:
+    return normalize(DISTRIBUTIONS.get(module, module))
+
+
+def imported_modules(root: Path) -> dict[str, set[str]]:
+    """A copy of :func:`_imported_modules` (parsed once per root)."""
+    return {k: set(v) for k, v in _imported_modules(root).items()}
+
+
+@functools.lru_cache(maxsize=8)
+def _imported_modules(root: Path) -> dict[str, set[str]]:
+    """Top-level third-party modules imported anywhere under ``root`` -> files importing them.
+
+    Walks the AST of every ``*.py`` (absolute ``import`` and ``from`` statements, also inside
+    functions); skips the standard library, relative imports and modules of ``root`` itself.
+    """
+    import ast
+
+    local = {p.stem for p in root.rglob("*.py")} | {p.name for p in root.rglob("*") if p.is_dir()}
+    local.add(root.name)
+    found: dict[str, set[str]] = {}
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names = [node.module]
+            else:
+                continue
+            for name in names:
+                top = name.split(".")[0]
+                if top not in sys.stdlib_module_names and top not in local and top != "__future__":
+                    found.setdefault(top, set()).add(str(path.relative_to(root.parent)))
+    return found
+
+
+def requirement_names(path: Path) -> dict[str, str]:
+    """Normalized distribution -> pinned version of a requirements file (follows ``-r``)."""
+    import re
+
+    pins: dict[str, str] = {}
+    for raw in path.read_text().splitlines():
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        if line.startswith("-r"):
+            pins.update(requirement_names(path.parent / line[2:].strip()))
+            continue
+        m = re.fullmatch(r"([A-Za-z0-9][A-Za-z0-9._-]*)(\[[^\]]*\])?\s*==\s*(\S+)", line)
+        assert m, f"{path.name}: {raw!r} is not pinned with =="
+        pins[normalize(m.group(1))] = m.group(3)
+    return pins
+
+
+def package_xml_depends(kinds=("depend", "exec_depend", "build_depend", "test_depend")) -> set:
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(REPO / "package.xml").getroot()
+    return {e.text.strip() for e in root if e.tag in kinds and e.text}
+
+
+def rosdep_key_for(module: str, keys: set[str]) -> str | None:
+    """The package.xml entry that provides ``module``: a ROS package of that name, or a Python
+    rosdep key (``python3-<dist>``, or the bare distribution for pip keys)."""
+    dist = distribution_of(module)
+    for key in (module, f"python3-{dist}", f"python3-{module}", dist):
+        if key in keys:
+            return key
+    return None
+
+
+def undeclared(modules, keys: set[str], pins: dict[str, str]) -> list[str]:
+    return sorted(m for m in modules
+                  if rosdep_key_for(m, keys) is None and distribution_of(m) not in pins)
+
+
+def test_every_third_party_module_of_the_package_is_declared():
+    modules = imported_modules(REPO / "omni_vehicle")
+    assert {"numpy", "numba", "yaml", "rclpy", "mcap"} <= set(modules)  # the walk works
+    exec_keys = package_xml_depends(("depend", "exec_depend"))
+    missing = undeclared(modules, exec_keys, requirement_names(REPO / "requirements.txt"))
+    assert not missing, "imported but declared neither in package.xml nor requirements.txt: " + \
+        "; ".join(f"{m} ({distribution_of(m)}, in {sorted(modules[m])[0]})" for m in missing)
+
+
+def test_every_third_party_module_of_the_tests_is_declared():
+    modules = imported_modules(REPO / "test")
+    assert {"pytest", "hypothesis", "scipy"} <= set(modules)
+    modules.pop("omni_vehicle", None)
+    missing = undeclared(modules, package_xml_depends(),
+                         requirement_names(REPO / "requirements-test.txt"))
+    assert not missing, f"test imports not in package.xml or requirements-test.txt: {missing}"
+
+
+def test_the_check_reports_an_undeclared_import(tmp_path):
+    pkg = tmp_path / "pkg"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "sub" / "m.py").write_text(
+        "import os\nfrom . import x\nimport yaml.constructor\n"
+        "def f():\n    import foxglove\n    from pkg.sub import m\n    import tqdm\n")
+    modules = imported_modules(pkg)
+    assert set(modules) == {"yaml", "foxglove", "tqdm"}
+    assert undeclared(modules, {"python3-yaml"}, {"tqdm": "4.0"}) == ["foxglove"]
+    assert undeclared(modules, set(), {"pyyaml": "6", "foxglove-sdk": "1", "tqdm": "4"}) == []
+
+
+def test_the_full_ros_install_path_provides_every_module_of_the_package():
+    # Full ROS 2 install: rosdep installs package.xml's keys, the pip step requirements-ros.txt.
+    modules = imported_modules(REPO / "omni_vehicle")
+    keys = package_xml_depends(("depend", "exec_depend"))
+    missing = undeclared(modules, keys, requirement_names(REPO / "requirements-ros.txt"))
+    assert not missing, ("neither a rosdep key in package.xml nor in requirements-ros.txt "
+                         f"(the pip step beside an apt ROS): {missing}")
+
+
+def test_the_ros_pip_step_pins_what_requirements_txt_pins():
+    runtime = requirement_names(REPO / "requirements.txt")
+    for dist, version in requirement_names(REPO / "requirements-ros.txt").items():
+        assert dist in runtime, f"requirements-ros.txt has {dist}, requirements.txt does not"
+        assert runtime[dist] == version, f"{dist}: {version} here, {runtime[dist]} there"
+        assert not dist.startswith("ros-"), f"{dist}: ROS comes from apt on that path"
+
+
+def test_package_xml_python_keys_are_rosdep_keys():
+    # ROS package names are snake_case; rosdep's Python keys have dashes (python3-numpy).
+    python_keys = {k for k in package_xml_depends() if "-" in k}
+    assert "python3-numpy" in python_keys
+    unknown = sorted(python_keys - ROSDEP_PYTHON_KEYS)
+    assert not unknown, f"not rosdep keys in rosdistro's python.yaml (rosdep would fail): {unknown}"
