@@ -42,9 +42,10 @@ KERNEL_MODULES = (
     "omni_vehicle.model.tire",
 )
 
-#: Wall time of a cold compile of every kernel (:func:`warm_up` on an empty cache), rounded up:
-#: 26 s measured on 2026-12-17 on the project's 2-vCPU machine (one Simulator.step() 2.2 us);
-#: the same machine has shown 16-30 s as its speed changed.
+#: Wall time of a cold compile of every kernel (:func:`warm_up` on an empty cache) on a host whose
+#: Simulator.step() takes about 2 us, rounded up. Measured 2026-12-17 18:55 UTC on the project's
+#: 2-vCPU machine at load 10: 315 s wall (93 s CPU) while one step took 22-27 us, i.e. about
+#: 12.7e6 steps' worth, 25 s at 2 us. The time scales with the host's speed.
 COLD_COMPILE_S = 30
 
 NOTICE = "compiling the vehicle model (first start on this machine, about {seconds} s)"

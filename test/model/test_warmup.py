@@ -1,7 +1,8 @@
 """Cold start: whether the numba cache is warm, warming it, and a read-only install location.
 
-The read-only test compiles the model from an empty cache in a subprocess (the one slow test
-here: a cold compile, 20-30 s on an idle 2-core host).
+The read-only test pays one cold compile of the simulator's kernel in a subprocess (176 s on
+2026-12-17 with the shared host at load 5; roughly 20-30 s where one Simulator.step() takes
+2 us, see ``_warmup.COLD_COMPILE_S``). Everything else here loads from the in-tree cache.
 """
 
 from __future__ import annotations
