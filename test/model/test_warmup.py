@@ -26,6 +26,14 @@ def test_compile_notice_is_none_once_warm_up_has_run():
     assert _warmup.compile_notice() is None
 
 
+def test_the_warm_up_command_says_so_in_one_line_when_warm(capsys):
+    # What ./run prints when it sets up a venv on a machine whose cache is already warm.
+    _warmup.warm_up()
+    assert _warmup.main([]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out == ["omni_vehicle: the vehicle model is already compiled for this machine"]
+
+
 def test_every_entry_kernel_is_warmed_up():
     # Every compiled function Python calls directly must have cache entries after warm_up(),
     # or is_cached() would stay false and every start would print the notice.
