@@ -187,6 +187,10 @@ class WheelOdometry:
         self._pp, _ = pack_vehicle(vehicle)
         self._twist = np.empty((1, 3))
         self._res = np.empty(1)
+        # compile (or load from the cache) now, not at the first sample
+        zeros = np.zeros(self.n_pods)
+        _propagate_kernel(np.zeros(3), np.zeros((3, 3)), np.zeros(3),
+                          self.twist(zeros, zeros, zeros)[2], 0.01)
         self.reset(pose_world)
 
     def reset(self, pose_world=(0.0, 0.0, 0.0)) -> None:
