@@ -19,6 +19,13 @@ TRACTION_FIELDS: tuple[str, ...] = (
     "turning_resistance_Nm",
 )
 
+#: Fields the friction-limited contact appends to every traction row, after
+#: :data:`TRACTION_FIELDS` (whose order stays): ``sliding`` (1.0 while the pod slides, else 0.0),
+#: ``slip_speed_mps`` (speed of the contact point over the ground) and ``friction_power_W``
+#: (power dissipated by the sliding friction, >= 0). Readers look fields up by name, so rows
+#: without them (older bags) still read.
+SLIP_TRACTION_FIELDS: tuple[str, ...] = ("sliding", "slip_speed_mps", "friction_power_W")
+
 #: Utilisation thresholds of the traction diagnostics: WARN from 0.8, ERROR (slip) from 1.0.
 TRACTION_WARN = 0.8
 TRACTION_ERROR = 1.0
@@ -61,3 +68,7 @@ SUITE_TOPICS: tuple[str, ...] = (
     "/diagnostics",
     "/clock",
 )
+
+#: The wheel odometry (nav_msgs/Odometry, ``odom`` -> ``base_link``) the kinematics node
+#: integrates from ``joint_states``; to join :data:`SUITE_TOPICS` once it is published.
+WHEEL_ODOM_TOPIC = "wheel_odom"

@@ -28,6 +28,9 @@ summary.json (``schema`` = :data:`omni_vehicle.report.summary.SCHEMA`)::
     diagnostics: {status name: {worst_level, error_count, warn_count}}
     definitions: {name: one-line definition}
     notes: [str]
+    slip: {pods: [{pod, time_sliding_s, slip_distance_m, friction_energy_J, ...}] | null,
+           sliding_intervals, total_friction_energy_J, wheel_odometry_drift: {distance_m,
+           yaw_rad, ...} | null}          (only with slip fields or wheel_odom; see .slip)
     figures: {name: file name}, figures_skipped: {name: reason}         (added by write_report)
 
 All numbers are SI (units in the key names), times in s from t0; pods are numbered from 1.
@@ -42,6 +45,7 @@ import numpy as np
 
 from omni_vehicle.report import summary as sm
 from omni_vehicle.report.loader import RunData, TwistSeries
+from omni_vehicle.report.slip import merge_slip_summary
 from omni_vehicle.report.trajectory import integrate_twist, tracking_error
 
 DEFINITIONS = {
@@ -191,4 +195,5 @@ def analyse(run: RunData, vehicle=None, cmd_timeout_s: float = 0.5) -> Analysis:
         "definitions": dict(DEFINITIONS),
         "notes": notes,
     }
+    merge_slip_summary(a.summary, run)  # the optional ``slip`` section (omni_vehicle.report.slip)
     return a

@@ -28,6 +28,11 @@ from omni_vehicle.interfaces import (  # noqa: E402
     wheel_joint,
 )
 from omni_vehicle.report.analysis import Analysis  # noqa: E402
+from omni_vehicle.report.slip import (  # noqa: E402
+    has_slip_fields,
+    pod_slip_totals,
+    sliding_intervals,
+)
 from omni_vehicle.report.summary import beta_at, motor_limits, slip_intervals  # noqa: E402
 
 DPI = 100
@@ -317,6 +322,10 @@ def fig18_spatial_response(a: Analysis) -> Figure:
         label="measured (odom)",
         zorder=3,
     )
+    if a.run.wheel_odom is not None:  # what the drive controller believes (drifts under slip)
+        wo = a.run.wheel_odom.pose_world
+        handles += ax.plot(wo[:, 0], wo[:, 1], color="C4", linewidth=1.8, linestyle="-.",
+                           label="wheel odometry (wheel_odom)", zorder=3)
     title = "Fig. 18  Spatial response: outline, wheels and heading at intervals"
     if a.vehicle is not None and a.run.joint_states is not None:
         handles += _draw_vehicles(ax, a, _even_along_path(od.pose_world, 9))
@@ -376,6 +385,11 @@ def fig20_traction(a: Analysis) -> Figure:
         wspace=0.08,
     )
     dt = float(np.median(np.diff(tr.t_s))) if tr.t_s.size > 1 else 0.0
+    slid = []  # intervals where a pod actually slid (friction contact), if recorded
+    if has_slip_fields(tr):
+        slid = sliding_intervals(tr.t_s, np.nan_to_num(tr.field("sliding")) >= 0.5,
+                                 np.nan_to_num(tr.field("slip_speed_mps")))
+        totals = pod_slip_totals(tr)
     handles = []
     for i in range(tr.n_pods):
         ax = axes.flat[i]
@@ -395,8 +409,13 @@ def fig20_traction(a: Analysis) -> Figure:
             ax.axvspan(
                 s["start_s"] - dt / 2, s["end_s"] + dt / 2, color="red", alpha=0.25, linewidth=0
             )
+        for s in (s for s in slid if s["pod"] == i + 1):  # a band along the top of the axes
+            ax.axvspan(s["start_s"] - dt / 2, s["end_s"] + dt / 2, ymin=0.9, ymax=1.0,
+                       color="purple", alpha=0.75, linewidth=0)
         umax = float(np.nanmax(util[:, i])) if np.isfinite(util[:, i]).any() else float("nan")
         verdict = "  SLIP" if umax >= TRACTION_ERROR else ""
+        if has_slip_fields(tr):
+            verdict += f", slid {totals[i]['time_sliding_s']:.2f} s"
         ax.set_title(f"pod {i + 1}: max utilisation {umax:.2f}{verdict}", fontsize=10.5)
         if i % cols == 0:
             ax.set_ylabel("force (kN)")
@@ -416,6 +435,9 @@ def fig20_traction(a: Analysis) -> Figure:
             [], [], color="red", alpha=0.25, label="predicted slip (utilisation >= 1)"
         )
     )
+    if has_slip_fields(tr):
+        handles.append(axes.flat[0].fill_between(
+            [], [], color="purple", alpha=0.75, label="slid (sliding = 1)"))
     title = "Fig. 20  Traction: wheel/ground force (Lagrange multipliers) against friction"
     return _finish(fig, title, handles)
 
@@ -488,6 +510,32 @@ def fig_internal_force(a: Analysis) -> Figure:
     return _finish(fig, title, lines)
 
 
+# ---------------------------------------------------------------------------------------- slip
+def fig_slip(a: Analysis) -> Figure:
+    """Slip speed and friction power of each pod against time (friction contact only)."""
+    _need(a, "traction")
+    tr = a.run.traction
+    if not has_slip_fields(tr):
+        raise MissingData("needs the slip fields of the traction rows")
+    fig, axes = _new_figure(11, 7, 2, 1, sharex=True)
+    lines = _per_pod_lines(axes[0], tr.t_s, tr.field("slip_speed_mps") * 1e3, linewidth=1.6)
+    axes[0].set_ylabel("slip speed |v_slip| (mm/s)")
+    _per_pod_lines(axes[1], tr.t_s, tr.field("friction_power_W"), linewidth=1.6)
+    axes[1].set_ylabel("friction power (W)")
+    for k, ax in enumerate(axes):
+        ax.set_ylim(bottom=0.0)
+        _time_axis(ax, label=k == 1)
+    title = "Wheel slip: contact-point slip speed and the power the sliding friction dissipates"
+    return _finish(fig, title, lines)
+
+
+#: Figures drawn only when the run has their data (no "skipped" entry otherwise, so a bag
+#: without it gives the report it always gave): (name, file name, function, available).
+OPTIONAL_FIGURES: tuple[tuple[str, str, Callable[[Analysis], Figure],
+                              Callable[[Analysis], bool]], ...] = (
+    ("slip", "slip.png", fig_slip, lambda a: has_slip_fields(a.run.traction)),
+)
+
 #: (name, file name, function), in report order.
 FIGURES: tuple[tuple[str, str, Callable[[Analysis], Figure]], ...] = (
     ("fig14", "fig14_target_trajectory.png", fig14_target_trajectory),
@@ -515,7 +563,8 @@ def write_figures(a: Analysis, out_dir: Path) -> tuple[dict[str, Path], dict[str
         bad figure never costs the others or the summary).
     """
     written, skipped = {}, {}
-    for name, filename, func in FIGURES:
+    optional = tuple((n, f, fn) for n, f, fn, available in OPTIONAL_FIGURES if available(a))
+    for name, filename, func in FIGURES + optional:
         try:
             fig = func(a)
             path = Path(out_dir) / filename

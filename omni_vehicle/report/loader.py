@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from omni_vehicle.bag import BagReader
-from omni_vehicle.interfaces import TRACTION_FIELDS
+from omni_vehicle.interfaces import SLIP_TRACTION_FIELDS, TRACTION_FIELDS
 
 #: Largest median |header stamp - log time| for which a topic's stamps count as being on the
 #: recording's clock, s.
@@ -46,7 +46,16 @@ TOPICS = (
     "odom",
     "traction",
     "diagnostics",
+    "wheel_odom",
 )
+
+#: Topics a run may lack without that being news (not listed in :attr:`RunData.missing`): the
+#: wheel odometry is newer than the suite's first bags.
+OPTIONAL_TOPICS = ("wheel_odom",)
+
+#: Every traction field a reader knows, in row order: a row of F columns whose layout gives no
+#: names has the first F of these.
+KNOWN_TRACTION_FIELDS = TRACTION_FIELDS + SLIP_TRACTION_FIELDS
 
 #: The topics the report uses (``pod_setpoints`` is loadable but not needed by any figure).
 REPORT_TOPICS = tuple(t for t in TOPICS if t != "pod_setpoints")
@@ -59,6 +68,7 @@ _EXPECTED_TYPES = {
     "odom": ("nav_msgs/msg/Odometry",),
     "traction": ("std_msgs/msg/Float64MultiArray",),
     "diagnostics": ("diagnostic_msgs/msg/DiagnosticArray",),
+    "wheel_odom": ("nav_msgs/msg/Odometry",),
 }
 
 
@@ -134,11 +144,15 @@ class TractionSeries:
     t_s : ndarray, shape (K,)
         Log time, s.
     values : ndarray, shape (K, N, F)
-        F = len(TRACTION_FIELDS) columns in :data:`omni_vehicle.interfaces.TRACTION_FIELDS` order.
+        F columns named by :attr:`fields`.
+    fields : tuple of str, length F
+        Column names: :data:`omni_vehicle.interfaces.TRACTION_FIELDS`, then the
+        :data:`~omni_vehicle.interfaces.SLIP_TRACTION_FIELDS` when the rows carry them.
     """
 
     t_s: np.ndarray
     values: np.ndarray
+    fields: tuple[str, ...] = TRACTION_FIELDS
 
     @property
     def n_pods(self) -> int:
@@ -147,7 +161,64 @@ class TractionSeries:
 
     def field(self, name: str) -> np.ndarray:
         """One field for every sample and pod, shape (K, N) (units in the field name)."""
-        return self.values[:, :, TRACTION_FIELDS.index(name)]
+        try:
+            return self.values[:, :, self.fields.index(name)]
+        except ValueError:
+            raise KeyError(f"traction field {name!r} not recorded; have {list(self.fields)}"
+                           ) from None
+
+    def has(self, *names: str) -> bool:
+        """Whether every field in ``names`` was recorded."""
+        return all(n in self.fields for n in names)
+
+
+def traction_fields(msg) -> tuple[str, ...]:
+    """Column names of a ``traction`` Float64MultiArray, from its layout.
+
+    ``layout.dim[1]`` labelled ``field`` (the suite's layout) names no columns: a row of F
+    columns then holds the first F of :data:`KNOWN_TRACTION_FIELDS`: today's eight, or those and
+    the three slip fields (no other width). A label that lists the names,
+    ``field:name1,name2,...``, is taken as written.
+
+    Raises
+    ------
+    omni_vehicle.ros.conversions.MessageError
+        Dims not labelled ``[pod, field...]``, a width no known layout has, or a name list whose
+        length is not the width (the text says which).
+    """
+    from omni_vehicle.ros.conversions import MessageError
+
+    dims = msg.layout.dim
+    if len(dims) != 2 or dims[0].label != "pod" or not dims[1].label.startswith("field"):
+        raise MessageError("traction layout must have dims labelled [pod, field]")
+    label, f = dims[1].label, int(dims[1].size)
+    if label.startswith("field:"):
+        names = tuple(n.strip() for n in label[len("field:"):].split(","))
+        if len(names) != f:
+            raise MessageError(f"traction layout names {len(names)} fields for width {f}")
+        return names
+    widths = (len(TRACTION_FIELDS), len(KNOWN_TRACTION_FIELDS))
+    if label != "field" or f not in widths:
+        raise MessageError(f"traction rows of {f} fields (label {label!r}) match no known "
+                           f"layout ({' or '.join(map(str, widths))} fields)")
+    return KNOWN_TRACTION_FIELDS[:f]
+
+
+def traction_table(msg) -> tuple[np.ndarray, tuple[str, ...]]:
+    """The (N, F) table of a ``traction`` message and its column names (:func:`traction_fields`).
+
+    Raises
+    ------
+    omni_vehicle.ros.conversions.MessageError
+        A layout :func:`traction_fields` rejects, or data of the wrong length.
+    """
+    from omni_vehicle.ros.conversions import MessageError
+
+    fields = traction_fields(msg)
+    n, f = msg.layout.dim[0].size, len(fields)
+    if len(msg.data) != msg.layout.data_offset + n * f:
+        raise MessageError(f"traction data has {len(msg.data)} values for {n} x {f} layout")
+    return np.asarray(msg.data, dtype=np.float64)[msg.layout.data_offset :].reshape(n, f), fields
 
 
 @dataclass(frozen=True)
@@ -173,7 +244,8 @@ class RunData:
     topics : dict of str to str
         Logical name -> recorded topic name, for every topic found.
     missing : list of str
-        Logical names from :data:`TOPICS` that have no usable messages.
+        Logical names from :data:`TOPICS` that have no usable messages (never the
+        :data:`OPTIONAL_TOPICS`).
     skipped : dict of str to int
         Logical name -> messages that could not be decoded or were invalid.
     time_sources : dict of str to str
@@ -183,6 +255,8 @@ class RunData:
     odom : OdomSeries or None
     traction : TractionSeries or None
     diagnostics : list of DiagnosticRecord or None
+    wheel_odom : OdomSeries or None
+        The drive controller's wheel odometry (``wheel_odom``), when recorded.
     """
 
     bag_path: Path
@@ -198,6 +272,7 @@ class RunData:
     odom: OdomSeries | None = None
     traction: TractionSeries | None = None
     diagnostics: list[DiagnosticRecord] | None = None
+    wheel_odom: OdomSeries | None = None
 
     @property
     def duration_s(self) -> float:
@@ -215,6 +290,7 @@ class RunData:
             "joint_states",
             "odom",
             "traction",
+            "wheel_odom",
         ):
             s = getattr(self, name)
             if s is not None:
@@ -323,7 +399,6 @@ def load_run(path: str | Path, topics: tuple[str, ...] | list[str] | None = None
         odometry_to_arrays,
         status_level,
         status_values,
-        traction_from_msg,
         twist_to_array,
     )
 
@@ -376,27 +451,30 @@ def load_run(path: str | Path, topics: tuple[str, ...] | list[str] | None = None
         if items:
             setattr(run, logical, _joint_series(times(items), [m for _, m in items]))
 
-    if raw.get("odom"):
-        poses, twists = zip(*(odometry_to_arrays(m) for _, m in raw["odom"]), strict=True)
-        pose = np.asarray(poses)
-        pose[:, 2] = np.unwrap(pose[:, 2])
-        run.odom = OdomSeries(np.asarray(times(raw["odom"])), pose, np.asarray(twists))
+    for logical in ("odom", "wheel_odom"):
+        if raw.get(logical):
+            poses, twists = zip(*(odometry_to_arrays(m) for _, m in raw[logical]), strict=True)
+            pose = np.asarray(poses)
+            pose[:, 2] = np.unwrap(pose[:, 2])
+            setattr(run, logical,
+                    OdomSeries(np.asarray(times(raw[logical])), pose, np.asarray(twists)))
 
     if raw.get("traction"):
-        t_list, tables = [], []
+        t_list, tables, fields = [], [], None
         for t_ns, msg in raw["traction"]:
             try:
-                table = traction_from_msg(msg)
+                table, names = traction_table(msg)
             except MessageError:
                 skipped["traction"] += 1
                 continue
-            if tables and table.shape != tables[0].shape:
+            if tables and (table.shape != tables[0].shape or names != fields):
                 skipped["traction"] += 1
                 continue
             tables.append(table)
+            fields = names
             t_list.append((t_ns - t0_ns) * 1e-9)
         if tables:
-            run.traction = TractionSeries(np.asarray(t_list), np.asarray(tables))
+            run.traction = TractionSeries(np.asarray(t_list), np.asarray(tables), fields)
 
     if raw.get("diagnostics"):
         records = []
@@ -416,7 +494,8 @@ def load_run(path: str | Path, topics: tuple[str, ...] | list[str] | None = None
     run.missing = [
         logical
         for logical in wanted
-        if (run.diagnostics if logical == "diagnostics" else getattr(run, logical)) is None
+        if logical not in OPTIONAL_TOPICS
+        and (run.diagnostics if logical == "diagnostics" else getattr(run, logical)) is None
     ]
     run.skipped = {k: v for k, v in skipped.items() if v}
     return run

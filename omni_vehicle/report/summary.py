@@ -44,6 +44,7 @@ import numpy as np
 
 from omni_vehicle.interfaces import TRACTION_ERROR
 from omni_vehicle.report.loader import JointSeries, RunData, TractionSeries
+from omni_vehicle.report.slip import slip_markdown
 
 #: Schema id of summary.json (bump when a key changes meaning).
 SCHEMA = "omni_vehicle.report.summary/1"
@@ -455,6 +456,7 @@ def summary_markdown(summary: dict[str, Any]) -> str:
         )
     else:
         lines.append("Not computed: needs cmd_vel and odom.")
+    lines += slip_markdown(summary)  # "## Slip" when the run has a slip section
     figs = summary.get("figures") or {}
     if figs:
         lines += ["", "## Figures", ""]
