@@ -79,6 +79,19 @@ def test_constant_twist_gives_the_exact_circle_whatever_the_steps(vehicle, seed)
     np.testing.assert_allclose(radius, math.hypot(vx, vy) / abs(w), atol=1e-11)
 
 
+def test_a_yaw_rate_ramp_integrates_exactly_with_the_mean_of_the_interval_ends(vehicle):
+    # omega(t) = a t sampled every dt: the mean of the ends is the interval's mean rate, so
+    # theta(T) = a T^2 / 2 exactly (holding the newest sample alone would give a T (T + dt) / 2)
+    a, dt, k = 0.05, 0.02, 200
+    beta = _beta(vehicle)
+    odo = WheelOdometry(vehicle)
+    odo.start(beta, *inverse_kinematics(vehicle, np.zeros(3), beta))
+    for j in range(1, k + 1):
+        odo.update(beta, *inverse_kinematics(vehicle, np.array([0.0, 0.0, a * j * dt]), beta),
+                   dt)
+    np.testing.assert_allclose(odo.pose_world, [0.0, 0.0, a * (k * dt) ** 2 / 2], atol=1e-12)
+
+
 def test_arc_step_is_smooth_through_zero_yaw_rate():
     # the exact arc at omega -> 0 tends to the straight line (no branch, no 0/0)
     straight = arc_displacement((0.0, 0.0, 0.3), (1.0, 0.5, 0.0), 2.0)
