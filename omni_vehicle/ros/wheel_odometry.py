@@ -33,9 +33,10 @@ from omni_vehicle.ros.conversions import (
     stamp_to_ns,
 )
 
-#: Positions of (x, y, yaw) in the row-major 6 x 6 covariance of geometry_msgs (x, y, z, roll,
-#: pitch, yaw).
-_PLANAR = np.array([0, 1, 5])
+#: Flat indices of the (x, y, yaw) block in the row-major 6 x 6 covariance of geometry_msgs
+#: (x, y, z, roll, pitch, yaw).
+_PLANAR = np.array([6 * i + j for i in (0, 1, 5) for j in (0, 1, 5)])
+_UNESTIMATED = np.diag(np.full(6, GROUND_TRUTH_VARIANCE)).ravel()
 
 
 def planar_covariance(cov3: np.ndarray) -> np.ndarray:
@@ -44,10 +45,9 @@ def planar_covariance(cov3: np.ndarray) -> np.ndarray:
     z, roll and pitch are not estimated: the vehicle is planar, so they are known to be zero and
     get :data:`~omni_vehicle.ros.conversions.GROUND_TRUTH_VARIANCE` on the diagonal.
     """
-    out = np.zeros((6, 6))
-    np.fill_diagonal(out, GROUND_TRUTH_VARIANCE)
-    out[np.ix_(_PLANAR, _PLANAR)] = cov3
-    return out.ravel()
+    out = _UNESTIMATED.copy()
+    out[_PLANAR] = np.asarray(cov3, dtype=np.float64).ravel()
+    return out
 
 
 class JointStateOdometry:
@@ -86,6 +86,7 @@ class JointStateOdometry:
         self._layout = JointLayout(vehicle.n_pods)
         self._logger = logger
         self._last_ns: int | None = None
+        self._msg: Odometry | None = None  # filled again by every call (publish serialises it)
         self.restarts = 0
 
     def reset(self, pose_world: Sequence[float] | None = None) -> None:
@@ -95,6 +96,9 @@ class JointStateOdometry:
 
     def update(self, msg: JointState) -> Odometry:
         """Integrate one JointState; the Odometry at its stamp.
+
+        The returned message is filled again by the next call: publish it (which serialises
+        it) or copy it before then.
 
         Raises
         ------
@@ -123,10 +127,14 @@ class JointStateOdometry:
         else:
             self.odometry.update(beta, beta_dot, phi_dot, (t_ns - last) * 1e-9)
         self._last_ns = t_ns
-        return self.message(msg.header.stamp)
+        self._msg = self.message(msg.header.stamp, self._msg)
+        return self._msg
 
     def message(self, stamp, msg: Odometry | None = None) -> Odometry:
-        """The Odometry of the current estimate, stamped ``stamp`` (builtin_interfaces/Time)."""
+        """The Odometry of the current estimate, stamped ``stamp`` (builtin_interfaces/Time).
+
+        ``msg``: an Odometry to fill again instead of a new one.
+        """
         o = self.odometry
         out = odometry_msg(stamp, self.frame_id, self.child_frame_id, o.pose_world,
                            o.twist_body, msg)
