@@ -44,7 +44,8 @@ class ReportResult:
     ----------
     out_dir : Path
     figures : dict of str to Path
-        Figure name (``fig14`` ... ``fig22``, ``internal_force``) -> PNG.
+        Figure name (``fig14`` ... ``fig22``, ``internal_force``, and ``slip`` when the
+        traction rows carry the slip fields) -> PNG.
     skipped : dict of str to str
         Figure name -> why it was not drawn (missing topic...).
     summary : dict
