@@ -21,7 +21,11 @@ from report_bag import write_bag
 
 from omni_vehicle.interfaces import SLIP_TRACTION_FIELDS, TRACTION_FIELDS
 from omni_vehicle.report import analyse, load_run, write_report
-from omni_vehicle.report.figures import FIGURES, fig18_spatial_response, fig20_traction
+from omni_vehicle.report.figures import (
+    OPTIONAL_FIGURES,
+    fig18_spatial_response,
+    fig20_traction,
+)
 from omni_vehicle.report.loader import KNOWN_TRACTION_FIELDS, OdomSeries, traction_fields
 from omni_vehicle.report.slip import wheel_odometry_drift
 
@@ -218,12 +222,13 @@ def test_fields_are_read_by_their_labels(tmp_path):
 
 
 def test_bags_without_slip_fields_or_wheel_odom_give_todays_report(tmp_path):
-    # today's full synthetic bag (report_bag.py): no slip section, no slip figure, nothing skipped
+    # today's full synthetic bag (report_bag.py): no slip section, no slip figure (that it then
+    # draws exactly FIGURES with nothing skipped is test_report_summary's)
     bag = tmp_path / "today"
     write_bag(bag)
-    result = write_report(bag, tmp_path / "today_report")
-    assert "slip" not in result.summary and "slip" not in result.summary["definitions"]
-    assert result.skipped == {} and set(result.figures) == {n for n, _, _ in FIGURES}
+    result = write_report(bag, tmp_path / "today_report", figures=False)
+    assert "slip" not in result.summary and "time_sliding_s" not in result.summary["definitions"]
+    assert not any(available(result.analysis) for *_, available in OPTIONAL_FIGURES)
     assert "## Slip" not in result.summary_md.read_text()
     assert load_run(bag).traction.fields == TRACTION_FIELDS
     # and the same rows with the slip fields appended give today's traction numbers unchanged
