@@ -26,6 +26,11 @@ TRACTION_FIELDS: tuple[str, ...] = (
 #: without them (older bags) still read.
 SLIP_TRACTION_FIELDS: tuple[str, ...] = ("sliding", "slip_speed_mps", "friction_power_W")
 
+#: Columns of the rows the plant publishes on ``traction`` and reports in each
+#: ``omni_vehicle/pod<i>/traction`` status: :data:`TRACTION_FIELDS`, then
+#: :data:`SLIP_TRACTION_FIELDS` (11 columns; bags of earlier versions have the first 8).
+TRACTION_ROW_FIELDS: tuple[str, ...] = TRACTION_FIELDS + SLIP_TRACTION_FIELDS
+
 #: Utilisation thresholds of the traction diagnostics: WARN from 0.8, ERROR (slip) from 1.0.
 TRACTION_WARN = 0.8
 TRACTION_ERROR = 1.0
@@ -67,8 +72,10 @@ SUITE_TOPICS: tuple[str, ...] = (
     "traction",
     "/diagnostics",
     "/clock",
+    "wheel_odom",
 )
 
 #: The wheel odometry (nav_msgs/Odometry, ``odom`` -> ``base_link``) the kinematics node
-#: integrates from ``joint_states``; to join :data:`SUITE_TOPICS` once it is published.
+#: integrates from ``joint_states`` (least-squares forward kinematics of the encoders): under
+#: slip it drifts from the plant's ground-truth ``odom``.
 WHEEL_ODOM_TOPIC = "wheel_odom"

@@ -507,6 +507,21 @@ def config_dir_candidates() -> list[Path]:
     return dirs
 
 
+def shipped_or_given(path: str | os.PathLike) -> Path:
+    """``path`` if it names a file, else the shipped config file of that name if there is one.
+
+    So ``surface_file:=surface_wet_patch.yaml`` finds the shipped floor from any directory; a
+    path that is neither is returned unchanged (the loader then says it does not exist).
+    """
+    p = Path(path)
+    if p.is_file():
+        return p
+    for d in config_dir_candidates():
+        if (d / p.name).is_file():
+            return d / p.name
+    return p
+
+
 def default_scenario_path() -> Path:
     """Path of the shipped default scenario ``maneuver_fig14.yaml``.
 

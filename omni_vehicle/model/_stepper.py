@@ -143,6 +143,7 @@ OUT_FIELDS = (
     "slip_velocity_x_mps",
     "slip_velocity_y_mps",
     "friction_power_W",
+    "slip_speed_mps",
 )
 O_RESID = len(OUT_FIELDS)  # constraint residual in column 0
 NOUT = O_RESID + 1
@@ -316,7 +317,7 @@ def _rhs(pp, vp, x, ctrl, dx, acc, pw, kin_mode, want_lambda):
     return ok
 
 
-@ijit
+@jit
 def _write_outputs(pp, vp, x, pw, out):
     """Fill the output rows from pw (kinematics, loads, tire, multipliers of state x)."""
     n = pp.shape[0]
@@ -359,11 +360,13 @@ def _write_outputs(pp, vp, x, pw, out):
             out[13, i] = er * hx - el * hy
             out[14, i] = er * hy + el * hx
             out[15, i] = -(pw[W_FR, i] * er + pw[W_FL, i] * el)
+            out[16, i] = math.sqrt(er * er + el * el)
         else:
             out[12, i] = 0.0
             out[13, i] = 0.0
             out[14, i] = 0.0
             out[15, i] = 0.0
+            out[16, i] = 0.0
             resid = max(resid, abs(er), abs(el))
     out[O_RESID, 0] = resid
     for i in range(1, n):
@@ -481,7 +484,7 @@ def _controller(pp, ctrl, pw, dt):
         pw[W_TW, i] = tw
 
 
-@ijit
+@jit
 def _friction_at(pp, vp, x, pw, sv, sr):
     """Static / kinetic friction coefficient under each wheel (floor regions), into pw."""
     n = pp.shape[0]
@@ -777,6 +780,31 @@ def _mixed_step(pp, vp, x, ctrl, fs, pw, acc, xe, gs, dt, want_out, out):
 
 
 @jit
+def _evaluate_now(pp, vp, x, ctrl, fs, pw, acc, out, friction, sv, sr):
+    """Outputs at the current state with zero torque (``advance_core`` with nsteps = 0)."""
+    n = pp.shape[0]
+    status = STATUS_OK
+    for i in range(n):
+        pw[W_TS, i] = 0.0
+        pw[W_TW, i] = 0.0
+    _prepare(pp, vp, x, fs, pw, friction, sv, sr)
+    # The general mixed solve (one compiled copy; equal to the twist-space solve for
+    # sticking pods to round-off): sliding pods report the Coulomb force against their slip.
+    _sliding_forces(pp, x, pw)
+    _resistances(pp, vp, ctrl, pw, x[5 + 2 * n])
+    fx, fy, mz = _wrench_body(ctrl, pw)
+    if not mixed_core(pp, vp, pw, x[3 + 2 * n], x[4 + 2 * n], x[5 + 2 * n], fx, fy, mz, True,
+                      acc):
+        status = STATUS_SINGULAR
+    for i in range(n):
+        if pw[W_SLIDE, i] != 0.0:
+            pw[W_LR, i] = pw[W_FR, i]
+            pw[W_LL, i] = pw[W_FL, i]
+    _write_outputs(pp, vp, x, pw, out)
+    return status
+
+
+@jit
 def advance(pp, vp, buf, dt, nsteps, sv, sr):
     """Advance one vehicle whose buffer is ``persistent | scratch`` (:func:`buffer_layout`).
 
@@ -827,26 +855,7 @@ def advance_core(pp, vp, state, scratch, dt, nsteps, sv, sr):
     friction = ctrl[C_CONTACT] != 0.0
     status = STATUS_OK
     if nsteps == 0:
-        for i in range(n):
-            pw[W_TS, i] = 0.0
-            pw[W_TW, i] = 0.0
-        _prepare(pp, vp, x, fs, pw, friction, sv, sr)
-        if friction and _any_sliding(fs, n):
-            # Sliding pods: the last step's held friction is not known here; report the
-            # Coulomb force against the current slip.
-            _sliding_forces(pp, x, pw)
-            _resistances(pp, vp, ctrl, pw, x[5 + 2 * n])
-            fx, fy, mz = _wrench_body(ctrl, pw)
-            if not mixed_core(pp, vp, pw, x[3 + 2 * n], x[4 + 2 * n], x[5 + 2 * n], fx, fy, mz,
-                              True, acc):
-                status = STATUS_SINGULAR
-            for i in range(n):
-                if pw[W_SLIDE, i] != 0.0:
-                    pw[W_LR, i] = pw[W_FR, i]
-                    pw[W_LL, i] = pw[W_FL, i]
-        elif not _rhs(pp, vp, x, ctrl, dx, acc, pw, 2, True):
-            status = STATUS_SINGULAR
-        _write_outputs(pp, vp, x, pw, out)
+        status = _evaluate_now(pp, vp, x, ctrl, fs, pw, acc, out, friction, sv, sr)
     for k in range(nsteps):
         last = k == nsteps - 1
         vx0 = x[3 + 2 * n]
@@ -962,7 +971,7 @@ def _slide_rates(fs, pw, n):
             pw[W_PD, i] = fs[o_jr + n + i]
 
 
-@ijit
+@jit
 def _prepare(pp, vp, x, fs, pw, friction, sv, sr):
     """Start of a step: kinematics, modes and free rates, held loads and floor friction."""
     n = pp.shape[0]
@@ -976,7 +985,7 @@ def _prepare(pp, vp, x, fs, pw, friction, sv, sr):
     _friction_at(pp, vp, x, pw, sv, sr)
 
 
-@ijit
+@jit
 def _sliding_forces(pp, x, pw):
     """Coulomb force mu_k F_z against the current slip of each sliding pod, into pw."""
     n = pp.shape[0]

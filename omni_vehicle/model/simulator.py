@@ -79,6 +79,8 @@ class StepOutput:
         ``slip_velocity_mps`` stacks them, shape (N, 2).
     friction_power_W : ndarray
         Power dissipated by the sliding friction of each pod, W (>= 0).
+    slip_speed_mps : ndarray
+        Speed of a sliding pod's contact point over the ground, m/s (0 while it sticks).
     constraint_residual_mps : float or ndarray (B,)
         max |A(beta) u| over the no-slip rows of the sticking pods, m/s.
 

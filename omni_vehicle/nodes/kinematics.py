@@ -33,8 +33,10 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
 from rclpy.node import Node
+from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
+from omni_vehicle.interfaces import WHEEL_ODOM_TOPIC
 from omni_vehicle.model import InverseKinematics
 from omni_vehicle.ros.conversions import (
     OK,
@@ -56,6 +58,7 @@ from omni_vehicle.ros.diagnostics import ThrottledWarnings
 from omni_vehicle.ros.params import ConfigError, declare_config, load_node_vehicle, ros_param
 from omni_vehicle.ros.runner import run_node
 from omni_vehicle.ros.twist_limits import limit_command
+from omni_vehicle.ros.wheel_odometry import JointStateOdometry
 
 STATUS_NAME = "omni_vehicle/kinematics"
 
@@ -140,7 +143,11 @@ class KinematicsConfig:
     )
     base_frame_id: str = ros_param(
         "base_link",
-        "frame_id of cmd_vel_limited in stamped mode when the command has none.",
+        "frame_id of cmd_vel_limited in stamped mode when the command has none; child frame "
+        "of wheel_odom.",
+    )
+    odom_frame_id: str = ros_param(
+        "odom", "Frame of wheel_odom's pose (header.frame_id, REP 105)."
     )
     diagnostics_period_s: float = ros_param(
         1.0,
@@ -199,6 +206,11 @@ class KinematicsNode(Node):
         n = self._vehicle.n_pods
         self._ik = InverseKinematics(self._vehicle)  # compiled before the first tick
         self._layout = JointLayout(n)
+        # Wheel odometry: what a real drive controller computes from its encoders; under slip
+        # it drifts from the plant's ground-truth odom.
+        self._wheel_odom = JointStateOdometry(self._vehicle, self._config.odom_frame_id,
+                                              self._config.base_frame_id,
+                                              logger=self.get_logger())
         self._period_s = 1.0 / self._config.rate_hz
         self._wheel_motor_radps = min(p.wheel_motor.speed_radps for p in self._vehicle.pods)
         self._steer_motor_radps = min(p.steer_motor.speed_radps for p in self._vehicle.pods)
@@ -231,6 +243,7 @@ class KinematicsNode(Node):
         self._setpoint_pub = self.create_publisher(JointState, "pod_setpoints", 10)
         self._limited_pub = self.create_publisher(twist_type, "cmd_vel_limited", 10)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._wheel_odom_pub = self.create_publisher(Odometry, WHEEL_ODOM_TOPIC, 10)
         # Plain Twist is taken raw and read from its CDR bytes (twist_from_cdr): at 1 kHz the
         # Python message objects would be most of this node's CPU.
         self.create_subscription(
@@ -347,6 +360,11 @@ class KinematicsNode(Node):
         except MessageError as exc:
             self._warnings.warn("joint_states", f"joint_states ignored: {exc}")
             return
+        try:
+            odom = self._wheel_odom.update(msg)
+            self._wheel_odom_pub.publish(odom)
+        except MessageError as exc:
+            self._warnings.warn("wheel_odom", f"wheel_odom: joint_states not integrated: {exc}")
         stamp_ns = stamp_to_ns(msg.header.stamp)
         self._beta = beta
         self._beta_time_ns = self.get_clock().now().nanoseconds

@@ -75,7 +75,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from omni_vehicle.interfaces import TRACTION_FIELDS, VEHICLE_STATUS_NAME
+from omni_vehicle.interfaces import TRACTION_FIELDS, TRACTION_ROW_FIELDS, VEHICLE_STATUS_NAME
 from omni_vehicle.ros.conversions import (
     ERROR,
     OK,
@@ -97,8 +97,10 @@ from omni_vehicle.ros.conversions import (
 from omni_vehicle.ros.diagnostics import ThrottledWarnings, traction_statuses
 from omni_vehicle.ros.params import ConfigError, declare_config, load_node_vehicle, ros_param
 from omni_vehicle.ros.runner import run_node
+from omni_vehicle.scenario import shipped_or_given
 
 _UTILIZATION = TRACTION_FIELDS.index("traction_utilization")
+_SLIDING = TRACTION_ROW_FIELDS.index("sliding")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -109,6 +111,19 @@ class PlantConfig:
         "",
         "Vehicle YAML (a `vehicle` section); '' = the shipped navy_vehicle.yaml. It must be the "
         "kinematics node's vehicle too, or the wheels fight.",
+    )
+    contact_model: str = ros_param(
+        "friction",
+        "friction: each pod sticks while its ground force stays inside mu F_z and slides "
+        "otherwise (wheel slip, odometry drift); no_slip: the paper's idealisation, the wheels "
+        "never slide whatever the floor (traction diagnostics then only predict slip).",
+        choices=("friction", "no_slip"),
+    )
+    surface_file: str = ros_param(
+        "",
+        "Floor YAML (a `surface` section: world-frame polygons with their own mu, e.g. the "
+        "shipped surface_wet_patch.yaml); '' = the vehicle's tread friction everywhere. A "
+        "bad file stops the node with a line saying what to fix.",
     )
     dt_s: float = ros_param(
         0.001,
@@ -353,6 +368,14 @@ class PlantNode(Node):
                 f"parameter 'initial_beta_rad' has {len(cfg.initial_beta_rad)} values but the "
                 f"vehicle has {n} pods: give {n} angles in rad, or [] for all zero"
             )
+        surface = None
+        if cfg.surface_file:
+            from omni_vehicle.model import load_surface
+
+            try:
+                surface = load_surface(shipped_or_given(cfg.surface_file))
+            except ValueError as exc:
+                raise ConfigError(f"parameter 'surface_file': {exc}") from None
         try:
             self._sim = Simulator(
                 vehicle,
@@ -360,6 +383,8 @@ class PlantNode(Node):
                 controller=controller,
                 initial_pose=(cfg.initial_x_m, cfg.initial_y_m, cfg.initial_yaw_rad),
                 initial_beta=cfg.initial_beta_rad or None,
+                contact_model=cfg.contact_model,
+                surface=surface,
             )
         except ValueError as exc:
             raise ConfigError(f"the simulator refused the parameters: {exc}") from None
@@ -808,14 +833,18 @@ class PlantNode(Node):
                 )
                 self._odom_pub.publish(self._odom_msg)
         if out is not None:
-            table = out.table(TRACTION_FIELDS)
+            table = out.table(TRACTION_ROW_FIELDS)
             if self._traction_pub.get_subscription_count():
                 self._traction_msg = traction_msg(table, msg=self._traction_msg)
                 self._traction_pub.publish(self._traction_msg)
             if self._worst is None:
                 self._worst = table.copy()
             else:
-                worse = ~(table[:, _UTILIZATION] <= self._worst[:, _UTILIZATION])
+                # The worst period per pod: sliding first, then the highest utilisation.
+                slide, worst_slide = table[:, _SLIDING], self._worst[:, _SLIDING]
+                worse = (slide > worst_slide) | (
+                    (slide == worst_slide)
+                    & ~(table[:, _UTILIZATION] <= self._worst[:, _UTILIZATION]))
                 self._worst[worse] = table[worse]
         if self._clock_pub is not None:
             self._clock_msg.clock = stamp

@@ -26,7 +26,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from omni_vehicle.interfaces import TRACTION_FIELDS, joint_names
+from omni_vehicle.interfaces import TRACTION_ROW_FIELDS, joint_names
 
 #: Variance reported on every pose and twist component of ``odom``. The plant publishes the
 #: simulator's own state (ground truth of a planar model: z, roll and pitch are identically
@@ -559,14 +559,14 @@ def traction_msg(table: np.ndarray, msg: Float64MultiArray | None = None) -> Flo
 
     Parameters
     ----------
-    table : ndarray (N, len(TRACTION_FIELDS))
-        Row i = pod i + 1, columns in :data:`omni_vehicle.interfaces.TRACTION_FIELDS` order.
+    table : ndarray (N, len(TRACTION_ROW_FIELDS))
+        Row i = pod i + 1, columns in :data:`omni_vehicle.interfaces.TRACTION_ROW_FIELDS` order.
         ``layout.dim[0]`` is labelled ``pod`` (size N, stride N * F), ``layout.dim[1]``
         ``field`` (size F, stride F); ``data[i * F + j]`` is field j of pod i + 1.
     """
     n, f = table.shape
-    if f != len(TRACTION_FIELDS):
-        raise ValueError(f"table must have {len(TRACTION_FIELDS)} columns, got {f}")
+    if f != len(TRACTION_ROW_FIELDS):
+        raise ValueError(f"table must have {len(TRACTION_ROW_FIELDS)} columns, got {f}")
     if msg is None or len(msg.layout.dim) != 2 or msg.layout.dim[0].size != n:
         msg = Float64MultiArray()
         msg.layout.dim = [
@@ -584,7 +584,7 @@ def traction_from_msg(msg: Float64MultiArray) -> np.ndarray:
     if len(dims) != 2 or dims[0].label != "pod" or dims[1].label != "field":
         raise MessageError("traction layout must have dims labelled [pod, field]")
     n, f = dims[0].size, dims[1].size
-    if f != len(TRACTION_FIELDS) or len(msg.data) != msg.layout.data_offset + n * f:
+    if f != len(TRACTION_ROW_FIELDS) or len(msg.data) != msg.layout.data_offset + n * f:
         raise MessageError(f"traction data has {len(msg.data)} values for {n} x {f} layout")
     data = np.asarray(msg.data, dtype=np.float64)[msg.layout.data_offset :]
     return data.reshape(n, f)

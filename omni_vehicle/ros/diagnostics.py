@@ -14,12 +14,14 @@ import numpy as np
 from omni_vehicle.interfaces import (
     TRACTION_ERROR,
     TRACTION_FIELDS,
+    TRACTION_ROW_FIELDS,
     TRACTION_WARN,
     traction_status_name,
 )
 from omni_vehicle.ros.conversions import ERROR, OK, WARN, diagnostic_status
 
 _UTILIZATION = TRACTION_FIELDS.index("traction_utilization")
+_SLIDING = TRACTION_ROW_FIELDS.index("sliding")
 
 
 def traction_level(utilization: float) -> tuple[int, str]:
@@ -39,13 +41,16 @@ def traction_level(utilization: float) -> tuple[int, str]:
 def traction_statuses(table: np.ndarray, hardware_id: str = "") -> list:
     """One ``omni_vehicle/pod<i>/traction`` status per row of an (N, F) traction table.
 
-    The KeyValues are :data:`~omni_vehicle.interfaces.TRACTION_FIELDS` in order; the level
-    follows :func:`traction_level` of the row's ``traction_utilization``.
+    The KeyValues are :data:`~omni_vehicle.interfaces.TRACTION_ROW_FIELDS` in order; the level
+    follows :func:`traction_level` of the row's ``traction_utilization``, and is ERROR
+    ("sliding") while the pod slides.
     """
     statuses = []
     for i, row in enumerate(table):
         level, message = traction_level(float(row[_UTILIZATION]))
-        values = dict(zip(TRACTION_FIELDS, (float(v) for v in row), strict=True))
+        if row[_SLIDING] >= 0.5:
+            level, message = ERROR, "sliding"
+        values = dict(zip(TRACTION_ROW_FIELDS, (float(v) for v in row), strict=True))
         statuses.append(
             diagnostic_status(traction_status_name(i), level, message, values, hardware_id)
         )

@@ -1,8 +1,9 @@
 """Cold start: whether the numba cache is warm, warming it, and a read-only install location.
 
-The read-only test pays one cold compile of the simulator's kernel in a subprocess (176 s on
-2026-12-17 with the shared host at load 5; roughly 20-30 s where one Simulator.step() takes
-2 us, see ``_warmup.COLD_COMPILE_S``). Everything else here loads from the in-tree cache.
+The read-only test pays one cold compile of a small model kernel (the wheel loads, a few
+seconds) in a subprocess: the simulator's own kernel takes minutes cold on this shared host,
+and the fallback cache works per kernel the same way. Everything else here loads from the
+in-tree cache.
 """
 
 from __future__ import annotations
@@ -78,14 +79,15 @@ def _make_writable(root: Path) -> None:
 
 STEP_CODE = """
 import json, omni_vehicle
-from omni_vehicle.model import Simulator, Vehicle, _stepper, _warmup
+import numpy as np
+from omni_vehicle.model import Vehicle, _warmup, loads, wheel_loads
 notice = _warmup.compile_notice()
-out = Simulator(Vehicle.default()).step(5)
-stats = _stepper.advance.stats
+fz = wheel_loads(Vehicle.default(), np.zeros(4))
+stats = loads._loads_kernel.stats
 _line = (json.dumps({"file": omni_vehicle.__file__, "notice": notice,
                   "cache_path": stats.cache_path, "hits": sum(stats.cache_hits.values()),
                   "misses": sum(stats.cache_misses.values()),
-                  "residual": out.constraint_residual_mps}))
+                  "residual": abs(float(fz.sum()) - Vehicle.default().total_mass_kg * 9.80665)}))
 """
 
 # Appended to both: is the package directory writable from inside the child?
@@ -103,8 +105,8 @@ print(json.dumps(line))
 
 PROBE_CODE = """
 import json, omni_vehicle
-from omni_vehicle.model import _stepper, _warmup
-_line = json.dumps({"advance_cached": _warmup._has_cached_code(_stepper.advance)})
+from omni_vehicle.model import _warmup, loads
+_line = json.dumps({"advance_cached": _warmup._has_cached_code(loads._loads_kernel)})
 """
 
 
@@ -129,7 +131,7 @@ def test_a_read_only_install_compiles_into_the_user_cache_and_reuses_it(tmp_path
     env = {k: v for k, v in os.environ.items()
            if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME", "PYTHONPATH")}
     env.update(HOME=str(home), PYTHONPATH=str(site))
-    stepper = site / "omni_vehicle" / "model" / "_stepper.py"
+    stepper = site / "omni_vehicle" / "model" / "loads.py"
 
     def run(code: str) -> dict:
         argv = _read_only_command(site, [sys.executable, "-c", code + WRITE_PROBE])
@@ -139,15 +141,15 @@ def test_a_read_only_install_compiles_into_the_user_cache_and_reuses_it(tmp_path
         return json.loads(out.stdout.strip().splitlines()[-1])
 
     try:
-        first = run(STEP_CODE)  # cold: compiles the simulator's kernel
+        first = run(STEP_CODE)  # cold: compiles the wheel-load kernel
         assert first["read_only"], "the package directory was writable in the child"
         assert first["file"] == str(site / "omni_vehicle" / "__init__.py")
         assert first["notice"] is not None and first["notice"].startswith("compiling")
         assert first["misses"] == 1 and first["hits"] == 0
-        assert first["residual"] < 1e-12
+        assert first["residual"] < 1e-6  # the loads carry the weight (N)
         cache_path = Path(first["cache_path"])
         assert home / ".cache" / "numba" in cache_path.parents, cache_path
-        assert list(cache_path.glob("_stepper.advance-*.nbi")), "no index in the user cache"
+        assert list(cache_path.glob("loads._loads_kernel-*.nbi")), "no index in the user cache"
         assert not list(site.rglob("__pycache__")), "numba wrote into the read-only tree"
         second = run(STEP_CODE)  # warm: loads what the first run wrote, compiles nothing
         assert second["cache_path"] == first["cache_path"]

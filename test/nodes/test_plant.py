@@ -21,6 +21,7 @@ from std_srvs.srv import Trigger
 
 from omni_vehicle.interfaces import (
     TRACTION_FIELDS,
+    TRACTION_ROW_FIELDS,
     VEHICLE_STATUS_NAME,
     joint_names,
     traction_status_name,
@@ -215,7 +216,7 @@ def test_traction_diagnostics_per_pod_and_utilization_rises_with_acceleration(
 ):
     gentle, statuses = _traction_run(ros_context, executor, 0.25)
     for status in statuses:
-        assert list(status_values(status)) == list(TRACTION_FIELDS)
+        assert list(status_values(status)) == list(TRACTION_ROW_FIELDS)
         assert status_level(status) == 0 and status.message == "traction OK"
     hard, _ = _traction_run(ros_context, executor, 2.0)
     assert hard > 2.0 * gentle > 0.0, (gentle, hard)
@@ -537,7 +538,7 @@ def test_unsubscribed_outputs_are_not_built_and_a_late_subscriber_gets_them(
     # What arrives is the current period's: odom stamped like the joint_states of its period.
     stamps = {stamp_to_ns(m.header.stamp) for m in joint_states}
     assert stamp_to_ns(odom[-1].header.stamp) in stamps
-    assert traction_from_msg(traction[-1]).shape == (4, len(TRACTION_FIELDS))
+    assert traction_from_msg(traction[-1]).shape == (4, len(TRACTION_ROW_FIELDS))
 
 
 def test_realtime_scheduling_is_asked_only_at_real_time_with_a_priority(ros_context):

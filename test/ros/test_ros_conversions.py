@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from omni_vehicle.interfaces import TRACTION_FIELDS, joint_names
+from omni_vehicle.interfaces import TRACTION_ROW_FIELDS, joint_names
 from omni_vehicle.ros.conversions import (
     ERROR,
     OK,
@@ -262,10 +262,10 @@ def test_template_rejects_values_of_the_wrong_length():
 
 
 def test_traction_layout_is_labelled_pod_by_field():
-    table = np.arange(4.0 * len(TRACTION_FIELDS)).reshape(4, -1)
+    table = np.arange(4.0 * len(TRACTION_ROW_FIELDS)).reshape(4, -1)
     msg = traction_msg(table)
     assert [d.label for d in msg.layout.dim] == ["pod", "field"]
-    assert [d.size for d in msg.layout.dim] == [4, len(TRACTION_FIELDS)]
+    assert [d.size for d in msg.layout.dim] == [4, len(TRACTION_ROW_FIELDS)]
     assert msg.layout.dim[0].stride == table.size
     np.testing.assert_array_equal(traction_from_msg(msg), table)
     with pytest.raises(MessageError):
