@@ -32,8 +32,8 @@ import dataclasses
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
-from rclpy.node import Node
 from nav_msgs.msg import Odometry
+from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from omni_vehicle.interfaces import WHEEL_ODOM_TOPIC
