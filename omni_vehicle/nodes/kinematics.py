@@ -5,7 +5,7 @@ axes, REP 103) and ``joint_states`` (the current steering angles beta_i, looked 
 Every ``1 / rate_hz`` of the node clock (``use_sim_time`` works) it ramps the executed twist
 towards the command within the acceleration limits, solves the model's inverse kinematics at the
 current beta, scales the whole twist down if a joint limit would be exceeded
-(:mod:`omni_vehicle.ros.twist_limits`), and publishes
+(:mod:`omni_vehicle.control.limiter`), and publishes
 
 - ``pod_setpoints`` (sensor_msgs/JointState): ``velocity`` = beta_dot / phi_dot setpoints, rad/s,
   ``position`` = the beta the setpoints were computed for (steer joints) and NaN (wheels);
@@ -35,6 +35,7 @@ from geometry_msgs.msg import Twist, TwistStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from omni_vehicle.control.limiter import effective_limits, limit_command
 from omni_vehicle.model import InverseKinematics
 from omni_vehicle.ros.conversions import (
     OK,
@@ -55,7 +56,6 @@ from omni_vehicle.ros.conversions import (
 from omni_vehicle.ros.diagnostics import ThrottledWarnings
 from omni_vehicle.ros.params import ConfigError, declare_config, load_node_vehicle, ros_param
 from omni_vehicle.ros.runner import run_node
-from omni_vehicle.ros.twist_limits import limit_command
 
 STATUS_NAME = "omni_vehicle/kinematics"
 
@@ -200,8 +200,6 @@ class KinematicsNode(Node):
         self._ik = InverseKinematics(self._vehicle)  # compiled before the first tick
         self._layout = JointLayout(n)
         self._period_s = 1.0 / self._config.rate_hz
-        self._wheel_motor_radps = min(p.wheel_motor.speed_radps for p in self._vehicle.pods)
-        self._steer_motor_radps = min(p.steer_motor.speed_radps for p in self._vehicle.pods)
         self._limits = self._effective_limits(self._config)
 
         self._warnings = ThrottledWarnings(self.get_logger())
@@ -275,23 +273,15 @@ class KinematicsNode(Node):
 
     # ---------------------------------------------------------------------------- parameters
     def _effective_limits(self, config: KinematicsConfig) -> dict[str, float]:
-        limits = {}
-        for name, motor, what in (
-            ("max_wheel_speed_radps", self._wheel_motor_radps, "wheel"),
-            ("max_steer_rate_radps", self._steer_motor_radps, "steering"),
-        ):
-            value = getattr(config, name)
-            if value == 0.0:
-                value = motor
-            elif value > motor:
-                self.get_logger().warning(
-                    f"{name} = {value:g} exceeds the {what} motor speed limit {motor:g} rad/s "
-                    "of the vehicle file; using the motor limit"
-                )
-                value = motor
-            limits[name] = float(value)
-        limits["max_linear_accel_mps2"] = config.max_linear_accel_mps2
-        limits["max_angular_accel_radps2"] = config.max_angular_accel_radps2
+        limits, warnings = effective_limits(
+            self._vehicle,
+            max_wheel_speed_radps=config.max_wheel_speed_radps,
+            max_steer_rate_radps=config.max_steer_rate_radps,
+            max_linear_accel_mps2=config.max_linear_accel_mps2,
+            max_angular_accel_radps2=config.max_angular_accel_radps2,
+        )
+        for line in warnings:
+            self.get_logger().warning(line)
         return limits
 
     def _on_config(self, config: KinematicsConfig) -> None:

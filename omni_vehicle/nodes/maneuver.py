@@ -41,6 +41,14 @@ from rclpy.qos import QoSProfile
 from rclpy.task import Future
 from rclpy.time import Time
 
+from omni_vehicle.control.heading import (
+    EVENT_ODOM,
+    EVENT_STALE,
+    HEADING_SOURCES,
+    ScenarioHeading,
+    is_finite_twist,
+    scenario_command,
+)
 from omni_vehicle.ros.conversions import (
     MessageError,
     array_to_twist,
@@ -49,7 +57,7 @@ from omni_vehicle.ros.conversions import (
 )
 from omni_vehicle.scenario import Scenario, default_scenario_path, load_scenario
 
-HEADING_SOURCES = ("auto", "odom", "open_loop")
+__all__ = ["HEADING_SOURCES", "ManeuverNode", "main"]
 
 
 def _float_range(low: float, high: float) -> list[FloatingPointRange]:
@@ -191,7 +199,10 @@ class ManeuverNode(Node):
         self._stamped = bool(p["cmd_vel_stamped"])
         self._frame_id = str(p["frame_id"])
         self._heading_source = str(p["heading_source"])
-        self._odom_timeout_ns = int(p["odom_timeout_s"] * 1e9)
+        # the heading logic has one owner, shared with the offline runner (control.heading)
+        self._headings = ScenarioHeading(
+            scenario, self._heading_source, int(p["odom_timeout_s"] * 1e9)
+        )
         self._start_delay_s = float(p["start_delay_s"])
         self._hold_s = float(p["hold_s"])
         self.exit_when_done = bool(p["exit_when_done"])
@@ -199,18 +210,14 @@ class ManeuverNode(Node):
         self._said_waiting = False
 
         self._t0: Time | None = None  # clock time of scenario t = -start_delay_s
-        self._theta0 = 0.0
-        self._odom_yaw: float | None = None
-        self._odom_stamp_ns: int | None = None
         self._twist_msg = None  # filled again for every unstamped command
         self._last_time_s = -math.inf
-        self._using_odom = False
         self.done: Future = Future()
 
         msg_type = TwistStamped if self._stamped else Twist
         self._pub = self.create_publisher(msg_type, "cmd_vel", QoSProfile(depth=10))
         self._odom_sub = None
-        if scenario.has_world_segments and self._heading_source != "open_loop":
+        if self._headings.uses_odom:
             # raw: only the yaw is needed, read from the CDR bytes (see odometry_pose_from_cdr)
             self._odom_sub = self.create_subscription(
                 Odometry, "odom", self._on_odom, QoSProfile(depth=10), raw=True
@@ -263,6 +270,11 @@ class ManeuverNode(Node):
         """True once the scenario and the hold are over."""
         return self.done.done()
 
+    @property
+    def _odom_yaw(self) -> float | None:
+        """Yaw of the latest valid odom message, rad (None before the first)."""
+        return self._headings.odom_yaw
+
     # ------------------------------------------------------------------ callbacks
     def _on_odom(self, data: bytes) -> None:
         try:
@@ -270,35 +282,22 @@ class ManeuverNode(Node):
         except MessageError as exc:
             self.get_logger().warning(f"odom ignored: {exc}", throttle_duration_sec=5.0)
             return
-        if not math.isfinite(yaw):
+        if not self._headings.on_odom(yaw, self.get_clock().now().nanoseconds):
             self.get_logger().warning(
                 "odom orientation is not finite; ignored", throttle_duration_sec=5.0
             )
-            return
-        self._odom_yaw = yaw
-        self._odom_stamp_ns = self.get_clock().now().nanoseconds
 
     def _heading(self, t_s: float, now: Time) -> float:
         """Heading used for world-frame segments at scenario time ``t_s``."""
-        if self._odom_sub is None:
-            return self.scenario.heading(t_s, self._theta0)
-        fresh = (
-            self._odom_yaw is not None
-            and self._odom_stamp_ns is not None
-            and now.nanoseconds - self._odom_stamp_ns <= self._odom_timeout_ns
-        )
-        if fresh:
-            if not self._using_odom:
-                self.get_logger().info("heading from odom")
-            self._using_odom = True
-            return self._odom_yaw
-        if self._using_odom or self._heading_source == "odom":
+        theta, event = self._headings.heading(t_s, now.nanoseconds)
+        if event == EVENT_ODOM:
+            self.get_logger().info("heading from odom")
+        elif event == EVENT_STALE:
             self.get_logger().warning(
                 "no fresh odom: open-loop heading for world-frame segments",
                 throttle_duration_sec=5.0,
             )
-        self._using_odom = False
-        return self.scenario.heading(t_s, self._theta0)
+        return theta
 
     def _on_timer(self) -> None:
         try:
@@ -322,17 +321,16 @@ class ManeuverNode(Node):
             return
         if self._t0 is None:
             self._t0 = now
-            if self._odom_yaw is not None:
-                self._theta0 = self._odom_yaw
+            self._headings.start()
             self.get_logger().info("clock running: scenario starts")
         t_s = (now.nanoseconds - self._t0.nanoseconds) * 1e-9 - self._start_delay_s
         self._last_time_s = t_s
         if 0.0 <= t_s < self.scenario.duration_s:
-            twist = self.scenario.twist_body(t_s, self._heading(t_s, now))
+            theta = self._heading(t_s, now)
+            if not is_finite_twist(self.scenario.twist_body(t_s, theta)):
+                self.get_logger().error("non-finite scenario twist; publishing zero")
+            twist = scenario_command(self.scenario, t_s, theta)
         else:
-            twist = (0.0, 0.0, 0.0)
-        if not all(math.isfinite(v) for v in twist):
-            self.get_logger().error("non-finite scenario twist; publishing zero")
             twist = (0.0, 0.0, 0.0)
         self._publish(twist, now)
         if t_s >= self.scenario.duration_s + self._hold_s and not self.done.done():

@@ -1,0 +1,351 @@
+"""The closed loop of the node suite, offline: maneuver -> kinematics -> plant, without ROS.
+
+:func:`run_closed_loop` executes a scenario exactly as ``omni-vehicle demo`` runs it through the
+nodes in lockstep, from the same code: the heading and command logic of the ``maneuver`` node
+(:mod:`omni_vehicle.control.heading`), the ``kinematics`` node's twist limiter and inverse
+kinematics at its rate (:mod:`omni_vehicle.control.limiter`,
+:class:`omni_vehicle.model.InverseKinematics`), and the plant's controllers and dynamics at
+``dt_s`` (:class:`omni_vehicle.model.Simulator`). The timing is the demo's lockstep sequence:
+
+- sim time advances in control periods of ``1 / rate_hz`` (a whole number of steps); the first
+  period runs on zero setpoints (a sim-time timer cannot fire at t = 0);
+- at the end of every period the plant publishes its outputs for the new time t (joint states,
+  odometry, traction), then the clock; at t the maneuver node (first tick with a running clock:
+  scenario time 0) issues its command with the odometry heading of t, the kinematics node
+  limits it against the twist it executed last period and the steering angles of t, and the
+  plant applies those setpoints for the next period;
+- the run ends at the maneuver tick whose scenario time reaches ``duration + hold_s``.
+
+The recorded series are the ones the demo's bag holds (times on the same clock, the odometry
+yaw through the same quaternion, traction at its log time: the sim time of the last ``/clock``
+the recorder saw before the message, one period before the period it belongs to), so
+:meth:`ClosedLoopResult.run_data` is the :class:`~omni_vehicle.report.loader.RunData` the
+report would load from that bag, and :meth:`ClosedLoopResult.summary` is the report's
+``summary.json`` mapping of it (a test shows it equals the demo's to 1e-9). ROS-free: numpy,
+the model, the scenario and the report's array code only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from omni_vehicle.control.heading import ScenarioHeading, scenario_command
+from omni_vehicle.control.limiter import effective_limits, limit_command
+from omni_vehicle.interfaces import TRACTION_FIELDS, joint_names
+
+#: Keys of the report summary that describe the run's sizing (what the runner reproduces; the
+#: others describe the bag: its path, topics and the nodes' diagnostics).
+SIZING_KEYS = (
+    "duration_s",
+    "motors",
+    "totals",
+    "traction",
+    "internal_force",
+    "tracking",
+    "vehicle_motion",
+)
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    """The node parameters of the closed loop that shape the result (the demo's defaults).
+
+    Attributes
+    ----------
+    rate_hz : float
+        Control rate of the kinematics and maneuver nodes and ``publish_rate_hz`` of the plant.
+    dt_s : float
+        Plant integration step, s; ``1 / rate_hz`` must be a whole number of steps.
+    heading_source : {"auto", "odom", "open_loop"}
+        Maneuver node ``heading_source``.
+    odom_timeout_s : float
+        Maneuver node ``odom_timeout_s``.
+    hold_s : float
+        Maneuver node ``hold_s``: zero twist after the last segment before the run ends.
+    max_wheel_speed_radps, max_steer_rate_radps : float
+        Kinematics node joint-rate limits (0 = the vehicle's motor limit).
+    max_linear_accel_mps2, max_angular_accel_radps2 : float
+        Kinematics node acceleration limits of the executed twist.
+    """
+
+    rate_hz: float = 100.0
+    dt_s: float = 0.001
+    heading_source: str = "auto"
+    odom_timeout_s: float = 0.5
+    hold_s: float = 0.5
+    max_wheel_speed_radps: float = 0.0
+    max_steer_rate_radps: float = 0.0
+    max_linear_accel_mps2: float = 1.0
+    max_angular_accel_radps2: float = 1.0
+
+    def __post_init__(self):
+        for name in ("rate_hz", "dt_s", "max_linear_accel_mps2", "max_angular_accel_radps2"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
+                math.isfinite(v) and v > 0.0
+            ):
+                raise ValueError(f"{name} must be a number > 0, got {v!r}")
+        for name in ("odom_timeout_s", "hold_s", "max_wheel_speed_radps", "max_steer_rate_radps"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
+                math.isfinite(v) and v >= 0.0
+            ):
+                raise ValueError(f"{name} must be a number >= 0, got {v!r}")
+        steps = round(1.0 / (self.rate_hz * self.dt_s))
+        if steps < 1 or abs(steps * self.dt_s * self.rate_hz - 1.0) > 1e-9:
+            raise ValueError(
+                f"1 / rate_hz must be a whole number of dt_s steps, got rate_hz {self.rate_hz!r} "
+                f"and dt_s {self.dt_s!r}"
+            )
+
+    @property
+    def steps_per_period(self) -> int:
+        """Plant steps per control period."""
+        return int(round(1.0 / (self.rate_hz * self.dt_s)))
+
+
+@dataclass
+class ClosedLoopResult:
+    """Recorded series of one offline closed-loop run (the demo bag's contents, as arrays).
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+    stamp_ns : ndarray (K,) int64
+        Sim time of each plant output sample (joint states, odometry), ns.
+    beta, phi : ndarray (K, N)
+        Published steering angles (wrapped to (-pi, pi]) and wheel angles, rad.
+    u : ndarray (K, 3 + 2N)
+        Generalised velocities [v_x, v_y, omega, beta_dot, phi_dot].
+    pose_world : ndarray (K, 3)
+        (X, Y, yaw) as the odometry carries it (yaw through the quaternion), m, rad.
+    tau_steer, tau_wheel : ndarray (K, N)
+        Motor torques of the last step of each period, N m.
+    traction : ndarray (K, N, F)
+        Plant traction table of each period (columns ``TRACTION_FIELDS``).
+    traction_log_ns : ndarray (K,) int64
+        Log time of each traction sample in the demo's bag, ns.
+    cmd_ns : ndarray (M,) int64, cmd_twist : ndarray (M, 3)
+        The maneuver's ``cmd_vel`` commands and their sim times.
+    limited_twist : ndarray (M, 3)
+        The kinematics node's executed twist at each tick.
+    """
+
+    vehicle: Any
+    stamp_ns: np.ndarray
+    beta: np.ndarray
+    phi: np.ndarray
+    u: np.ndarray
+    pose_world: np.ndarray
+    tau_steer: np.ndarray
+    tau_wheel: np.ndarray
+    traction: np.ndarray
+    traction_log_ns: np.ndarray
+    cmd_ns: np.ndarray
+    cmd_twist: np.ndarray
+    limited_twist: np.ndarray
+    _summary: dict | None = field(default=None, repr=False)
+
+    def run_data(self):
+        """The :class:`~omni_vehicle.report.loader.RunData` the demo's bag would load as."""
+        from omni_vehicle.report.loader import (
+            REPORT_TOPICS,
+            JointSeries,
+            OdomSeries,
+            RunData,
+            TractionSeries,
+            TwistSeries,
+        )
+
+        t0 = int(min(self.stamp_ns[0], self.traction_log_ns[0], self.cmd_ns[0]))
+
+        def sec(ns):
+            return (np.asarray(ns, dtype=np.int64) - t0) * 1e-9
+
+        n = self.beta.shape[1]
+        names = joint_names(n)
+        k = self.stamp_ns.size
+        position = np.empty((k, 2 * n))
+        velocity = np.empty((k, 2 * n))
+        effort = np.empty((k, 2 * n))
+        position[:, 0::2], position[:, 1::2] = self.beta, self.phi
+        velocity[:, 0::2], velocity[:, 1::2] = self.u[:, 3 : 3 + n], self.u[:, 3 + n :]
+        effort[:, 0::2], effort[:, 1::2] = self.tau_steer, self.tau_wheel
+        pose = self.pose_world.copy()
+        pose[:, 2] = np.unwrap(pose[:, 2])
+        run = RunData(
+            bag_path=Path("closed-loop"),
+            t0_ns=t0,
+            topics={t: t for t in REPORT_TOPICS if t != "diagnostics"},
+            missing=["diagnostics"],
+            time_sources={"joint_states": "header", "odom": "header", "traction": "log",
+                          "cmd_vel": "log", "cmd_vel_limited": "log"},
+        )
+        run.cmd_vel = TwistSeries(sec(self.cmd_ns), self.cmd_twist)
+        run.cmd_vel_limited = TwistSeries(sec(self.cmd_ns), self.limited_twist)
+        run.joint_states = JointSeries(sec(self.stamp_ns), tuple(names), position, velocity,
+                                       effort)
+        run.odom = OdomSeries(sec(self.stamp_ns), pose, self.u[:, 0:3].copy())
+        run.traction = TractionSeries(sec(self.traction_log_ns), self.traction)
+        return run
+
+    def summary(self) -> dict[str, Any]:
+        """The report's summary mapping (``summary.json`` schema) of :meth:`run_data`."""
+        if self._summary is None:
+            from omni_vehicle.report.analysis import analyse
+
+            self._summary = analyse(self.run_data(), self.vehicle).summary
+        return self._summary
+
+    def sizing(self) -> dict[str, Any]:
+        """The :data:`SIZING_KEYS` part of :meth:`summary`."""
+        s = self.summary()
+        return {k: s[k] for k in SIZING_KEYS}
+
+
+def odom_yaw(theta: float) -> float:
+    """The yaw a reader gets back from the plant's odometry quaternion for heading ``theta``.
+
+    The plant writes (0, 0, sin(theta / 2), cos(theta / 2))
+    (:func:`omni_vehicle.ros.conversions.odometry_blocks`) and the readers take the yaw of that
+    quaternion (``conversions._yaw``); the same two formulas here, so the offline loop sees the
+    same rounding as the nodes.
+    """
+    half = 0.5 * theta
+    qz, qw = math.sin(half), math.cos(half)
+    return math.atan2(2.0 * (qw * qz), 1.0 - 2.0 * (qz * qz))
+
+
+def run_closed_loop(
+    vehicle,
+    scenario,
+    *,
+    loop: LoopConfig | None = None,
+    controller=None,
+    simulator: dict | None = None,
+) -> ClosedLoopResult:
+    """Run ``scenario`` on ``vehicle`` through the node suite's logic, offline (module docstring).
+
+    Parameters
+    ----------
+    vehicle : omni_vehicle.model.Vehicle
+    scenario : omni_vehicle.scenario.Scenario
+    loop : LoopConfig, optional
+        Node parameters (default: the demo's).
+    controller : omni_vehicle.model.ControllerConfig, optional
+        The plant's ``controller.*`` parameters.
+    simulator : dict, optional
+        More keyword arguments of :class:`omni_vehicle.model.Simulator` (passed through as
+        given, e.g. ``tire_resistance``; the model validates them).
+
+    Returns
+    -------
+    ClosedLoopResult
+
+    Raises
+    ------
+    ValueError
+        For invalid options (the model's or :class:`LoopConfig`'s message).
+    FloatingPointError
+        If the model diverges.
+    """
+    from omni_vehicle.model import InverseKinematics, Simulator
+
+    loop = LoopConfig() if loop is None else loop
+    sim = Simulator(vehicle, dt_s=loop.dt_s, controller=controller, **(simulator or {}))
+    ik = InverseKinematics(vehicle)
+    limits, _ = effective_limits(
+        vehicle,
+        max_wheel_speed_radps=loop.max_wheel_speed_radps,
+        max_steer_rate_radps=loop.max_steer_rate_radps,
+        max_linear_accel_mps2=loop.max_linear_accel_mps2,
+        max_angular_accel_radps2=loop.max_angular_accel_radps2,
+    )
+    headings = ScenarioHeading(scenario, loop.heading_source, int(loop.odom_timeout_s * 1e9))
+    n = vehicle.n_pods
+    steps = loop.steps_per_period
+    period_ns = steps * int(round(loop.dt_s * 1e9))
+    period_s = 1.0 / loop.rate_hz
+    hold_s = loop.hold_s
+    # the maneuver's first running tick is the first period end (scenario time 0 there)
+    t0_ns = period_ns
+    end_s = scenario.duration_s + hold_s
+    k_max = int(math.ceil(end_s * loop.rate_hz + 1e-9)) + 3
+    stamp = np.empty(k_max, dtype=np.int64)
+    beta_a = np.empty((k_max, n))
+    phi_a = np.empty((k_max, n))
+    u_a = np.empty((k_max, 3 + 2 * n))
+    pose_a = np.empty((k_max, 3))
+    ts_a = np.empty((k_max, n))
+    tw_a = np.empty((k_max, n))
+    tr_a = np.empty((k_max, n, len(TRACTION_FIELDS)))
+    cmd_a = np.empty((k_max, 3))
+    lim_a = np.empty((k_max, 3))
+    zeros = np.zeros(n)
+    sim.set_setpoints(zeros, zeros)
+    previous = np.zeros(3)
+    target = np.zeros(3)
+    t_ns = 0
+    k = 0
+    while True:
+        out = sim.step(steps)  # the period [t, t + period) on the setpoints computed at t
+        t_ns += period_ns
+        state = sim.state
+        # the plant's outputs for t (joint_states wraps beta to (-pi, pi])
+        beta = np.angle(np.exp(1j * state.beta))
+        beta = np.where(beta == -np.pi, np.pi, beta)
+        pose = state.pose_world
+        yaw = odom_yaw(float(pose[2]))
+        stamp[k] = t_ns
+        beta_a[k] = beta
+        phi_a[k] = state.phi
+        u_a[k] = state.u
+        pose_a[k, 0], pose_a[k, 1], pose_a[k, 2] = pose[0], pose[1], yaw
+        ts_a[k] = out.tau_steer_Nm
+        tw_a[k] = out.tau_wheel_Nm
+        tr_a[k] = out.table(TRACTION_FIELDS)
+        # the maneuver's tick at t: odometry of t received first, then the command
+        headings.on_odom(yaw, t_ns)
+        if t_ns == t0_ns:
+            headings.start()
+        t_s = (t_ns - t0_ns) * 1e-9
+        if 0.0 <= t_s < scenario.duration_s:
+            theta, _ = headings.heading(t_s, t_ns)
+            cmd = scenario_command(scenario, t_s, theta)
+        else:
+            cmd = (0.0, 0.0, 0.0)
+        cmd_a[k] = cmd
+        # the kinematics tick at t: the command it holds (the maneuver's of the previous tick),
+        # limited against last period's twist at beta(t)
+        lim = limit_command(ik, previous, target, beta, period_s, **limits)
+        target = np.asarray(cmd, dtype=float)
+        previous = lim.twist_body
+        lim_a[k] = previous
+        k += 1
+        if t_s >= end_s:
+            break
+        sim.set_setpoints(lim.beta_dot, lim.phi_dot)
+    # traction has no header: logged at the last /clock the recorder saw (one period earlier;
+    # the first sample is held until the recorder's first /clock)
+    tr_log = stamp[:k] - period_ns
+    tr_log[0] = stamp[0]
+    return ClosedLoopResult(
+        vehicle=vehicle,
+        stamp_ns=stamp[:k].copy(),
+        beta=beta_a[:k].copy(),
+        phi=phi_a[:k].copy(),
+        u=u_a[:k].copy(),
+        pose_world=pose_a[:k].copy(),
+        tau_steer=ts_a[:k].copy(),
+        tau_wheel=tw_a[:k].copy(),
+        traction=tr_a[:k].copy(),
+        traction_log_ns=tr_log,
+        cmd_ns=stamp[:k].copy(),
+        cmd_twist=cmd_a[:k].copy(),
+        limited_twist=lim_a[:k].copy(),
+    )
