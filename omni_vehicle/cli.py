@@ -2,7 +2,7 @@
 
 ``ros2 run omni_vehicle <node>`` runs the ``<node>_main`` functions below (installed into
 ``lib/omni_vehicle`` by setup.cfg); ``omni-vehicle <node> [--ros-args ...]`` reaches the same
-nodes, and ``omni-vehicle demo|report|bag|bench`` the offline tools. Imports are lazy so that
+nodes, and ``omni-vehicle demo|report|bag|bench|sweep`` the offline tools. Imports are lazy so that
 the offline tools start quickly and the ROS-free ones never load rclpy.
 """
 
@@ -27,6 +27,7 @@ TOOLS = {
     "report": ("omni_vehicle.report.cli", "figures and actuator-sizing summary from a bag"),
     "bag": ("omni_vehicle.bag.cli", "bag info | bag recover"),
     "bench": ("omni_vehicle.bench", "the benchmark suite (numbers for the README)"),
+    "sweep": ("omni_vehicle.study.cli", "a design study over an envelope (Dask): which motors"),
 }
 
 

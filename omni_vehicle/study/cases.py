@@ -1,0 +1,125 @@
+"""One case of a study: build its vehicle, run the closed loop, reduce the summary to one row.
+
+Everything a worker needs travels in a :class:`Payload` (plain data, pickled once per batch),
+so a case gives the same numbers wherever it runs: the same code, the same inputs, compiled
+kernels without fastmath.
+
+Row columns (``results.csv``): ``case_id``, the varied values under their parameter paths,
+``scenario`` (and ``surface`` when the study lists surfaces), then per motor class (``wheel_``,
+``steer_``) the largest over the pods of ``peak_torque_Nm``, ``rms_torque_Nm``,
+``peak_speed_radps``, ``peak_power_W``, ``energy_J`` (one motor's numbers: a rating covers the
+most loaded motor), ``min_traction_margin`` (1 - max utilisation; < 0 = slip predicted),
+``peak_internal_force_N``, ``max_tracking_error_m``, ``saturated`` (the joints that spent time
+at their torque limit, space separated), ``status`` (``ok``, ``invalid``: the vehicle or the
+options break a rule of the model, ``failed``: the run diverged) and ``reason``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+#: Per-motor-class metrics: (column suffix, summary key).
+MOTOR_METRICS = (
+    ("peak_torque_Nm", "peak_torque_Nm"),
+    ("rms_torque_Nm", "rms_torque_Nm"),
+    ("peak_speed_radps", "peak_speed_rad_s"),
+    ("peak_power_W", "peak_power_W"),
+    ("energy_J", "energy_J"),
+)
+MOTOR_CLASSES = ("wheel", "steer")
+METRIC_COLUMNS = tuple(
+    f"{kind}_{col}" for kind in MOTOR_CLASSES for col, _ in MOTOR_METRICS
+) + ("min_traction_margin", "peak_internal_force_N", "max_tracking_error_m")
+STATUS_COLUMNS = ("saturated", "status", "reason")
+
+
+@dataclass(frozen=True)
+class Payload:
+    """What every case of a study shares (plain data)."""
+
+    base_vehicle: dict
+    scenarios: dict  # label -> scenario mapping
+    controller: dict
+    kinematics: dict
+    simulator: dict
+    sizing: str
+
+
+def columns(varied_paths: list[str], with_surface: bool) -> list[str]:
+    """The ``results.csv`` header."""
+    head = ["case_id", *varied_paths, "scenario"] + (["surface"] if with_surface else [])
+    return head + list(METRIC_COLUMNS) + list(STATUS_COLUMNS)
+
+
+def _blank_metrics() -> dict[str, Any]:
+    return {c: math.nan for c in METRIC_COLUMNS}
+
+
+def row_from_summary(summary: dict) -> dict[str, Any]:
+    """The metric and saturation columns of one run's report summary."""
+    row = _blank_metrics()
+    motors = summary.get("motors") or {}
+    for kind in MOTOR_CLASSES:
+        ms = [m for m in motors.values() if m.get("kind") == kind]
+        for col, key in MOTOR_METRICS:
+            vals = [m[key] for m in ms if m.get(key) is not None]
+            row[f"{kind}_{col}"] = max(vals) if vals else math.nan
+    tr = summary.get("traction") or {}
+    if tr.get("min_traction_margin") is not None:
+        row["min_traction_margin"] = tr["min_traction_margin"]
+    fi = summary.get("internal_force") or {}
+    if fi.get("peak_N") is not None:
+        row["peak_internal_force_N"] = fi["peak_N"]
+    tk = summary.get("tracking") or {}
+    if tk.get("max_position_error_m") is not None:
+        row["max_tracking_error_m"] = tk["max_position_error_m"]
+    row["saturated"] = " ".join(
+        name for name, m in motors.items() if (m.get("time_at_torque_limit_s") or 0.0) > 0.0
+    )
+    return row
+
+
+def evaluate_case(payload: Payload, case) -> dict[str, Any]:
+    """Run one case; never raises for a bad vehicle or a diverging run (status says so)."""
+    from omni_vehicle.model import ControllerConfig, Vehicle
+    from omni_vehicle.scenario import Scenario
+    from omni_vehicle.study.runner import LoopConfig, run_closed_loop
+    from omni_vehicle.study.spec import vehicle_variant
+
+    row: dict[str, Any] = {"case_id": case.case_id, **case.values, "scenario": case.scenario}
+    if case.surface is not None:
+        row["surface"] = case.surface
+    try:
+        doc = vehicle_variant(payload.base_vehicle, case.values, payload.sizing)
+        vehicle = Vehicle.from_dict(doc)
+        simulator = dict(payload.simulator)
+        if case.surface is not None:
+            simulator["surface"] = case.surface
+        scenario = Scenario.from_dict(payload.scenarios[case.scenario])
+        loop = LoopConfig(**payload.kinematics)
+        controller = ControllerConfig(**payload.controller)
+    except (ValueError, TypeError) as exc:
+        return {**row, **_blank_metrics(), "saturated": "", "status": "invalid",
+                "reason": _one_line(exc)}
+    try:
+        result = run_closed_loop(vehicle, scenario, loop=loop, controller=controller,
+                                 simulator=simulator)
+    except (ValueError, TypeError) as exc:  # the model refused an option or a value
+        return {**row, **_blank_metrics(), "saturated": "", "status": "invalid",
+                "reason": _one_line(exc)}
+    except (FloatingPointError, ArithmeticError) as exc:
+        return {**row, **_blank_metrics(), "saturated": "", "status": "failed",
+                "reason": _one_line(exc)}
+    return {**row, **row_from_summary(result.summary()), "status": "ok", "reason": ""}
+
+
+def evaluate_batch(payload: Payload, cases: list) -> list[dict[str, Any]]:
+    """:func:`evaluate_case` of every case, in order (the unit of work sent to a worker)."""
+    return [evaluate_case(payload, c) for c in cases]
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0] if text else ''}"

@@ -1,0 +1,332 @@
+"""The envelope of a study: which motors are enough, where it saturates or slips, what matters.
+
+From the rows of ``results.csv`` (the ``ok`` cases):
+
+- per motor class (wheel, steer) the rating that covers every case: the largest peak torque,
+  continuous (RMS) torque, peak speed and peak power over the cases, each with the case that
+  sets it, beside the motor limits of the base vehicle file;
+- the cases that saturate (a motor at its torque limit: with ``sizing: limits`` the peaks are
+  then the limit, not the demand), that predict slip (traction margin < 0, utilisation > 1) and
+  that leave a traction margin under :data:`LOW_MARGIN`;
+- sensitivity, one factor at a time from the cases themselves: for each varied parameter and
+  each output, the spread (largest minus smallest) of the output's mean over the parameter's
+  levels (grid values, or quintiles of a sampled range), other factors averaged out; the
+  parameters ranked by it.
+
+Writes ``sweep.json``, ``sweep.md`` and figures: peak wheel and steering torque against each
+varied parameter, a heatmap (worst case over the other factors) for every pair of grid axes,
+and the traction margin over the envelope.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from omni_vehicle.study.cases import METRIC_COLUMNS, MOTOR_CLASSES
+
+#: Traction margin below which a case is listed as low-margin.
+LOW_MARGIN = 0.2
+#: The ratings of a motor class: (rating name, column suffix).
+RATINGS = (
+    ("peak_torque_Nm", "peak_torque_Nm"),
+    ("continuous_torque_Nm", "rms_torque_Nm"),
+    ("peak_speed_radps", "peak_speed_radps"),
+    ("peak_power_W", "peak_power_W"),
+)
+SENSITIVITY_OUTPUTS = (
+    "wheel_peak_torque_Nm", "steer_peak_torque_Nm", "wheel_rms_torque_Nm",
+    "steer_rms_torque_Nm", "min_traction_margin", "peak_internal_force_N",
+)
+
+
+def _label(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_label(x) for x in v) + "]"
+    return str(v)
+
+
+def _numeric_levels(values: list) -> np.ndarray | None:
+    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+        return np.asarray(values, dtype=float)
+    return None
+
+
+def sensitivity(study, ok: list[dict]) -> dict[str, dict[str, float]]:
+    """{parameter path (or ``scenario``): {output: spread of level means}} (module docstring)."""
+    factors = [(a.path, a.is_range) for a in study.axes]
+    if len(study.scenarios) > 1:
+        factors.append(("scenario", False))
+    out: dict[str, dict[str, float]] = {}
+    for path, is_range in factors:
+        vals = [r[path] for r in ok]
+        if is_range:
+            x = np.asarray(vals, dtype=float)
+            edges = np.quantile(x, [0.2, 0.4, 0.6, 0.8])
+            levels = np.searchsorted(edges, x, side="right")
+        else:
+            labels = [_label(v) for v in vals]
+            uniq = sorted(set(labels))
+            levels = np.asarray([uniq.index(s) for s in labels])
+        if len(set(levels.tolist())) < 2:
+            continue
+        entry = {}
+        for col in SENSITIVITY_OUTPUTS:
+            y = np.asarray([r[col] for r in ok], dtype=float)
+            means = [np.nanmean(y[levels == lv]) for lv in sorted(set(levels.tolist()))
+                     if np.isfinite(y[levels == lv]).any()]
+            if len(means) >= 2:
+                entry[col] = float(max(means) - min(means))
+        out[path] = entry
+    return out
+
+
+def envelope(study, rows: list[dict]) -> dict[str, Any]:
+    """The ``sweep.json`` mapping (module docstring)."""
+    from omni_vehicle.model import Vehicle
+
+    ok = [r for r in rows if r["status"] == "ok"]
+    base = Vehicle.from_dict(study.base_vehicle)
+    limits = {
+        "wheel": base.pods[0].wheel_motor, "steer": base.pods[0].steer_motor,
+    }
+    ratings: dict[str, Any] = {}
+    for kind in MOTOR_CLASSES:
+        entry = {}
+        for name, suffix in RATINGS:
+            col = f"{kind}_{suffix}"
+            vals = [(r[col], r["case_id"]) for r in ok if math.isfinite(r[col])]
+            if vals:
+                v, cid = max(vals, key=lambda p: (p[0], -p[1]))
+                entry[name] = {"value": v, "case_id": cid}
+            else:
+                entry[name] = {"value": None, "case_id": None}
+        lim = limits[kind]
+        entry["base_vehicle_limits"] = {
+            "torque_Nm": lim.torque_Nm, "speed_radps": lim.speed_radps, "power_W": lim.power_W}
+        ratings[kind] = entry
+    saturating = [{"case_id": r["case_id"], "saturated": r["saturated"]}
+                  for r in ok if r["saturated"]]
+    slipping = [{"case_id": r["case_id"], "min_traction_margin": r["min_traction_margin"]}
+                for r in ok if r["min_traction_margin"] < 0.0]
+    low = [{"case_id": r["case_id"], "min_traction_margin": r["min_traction_margin"]}
+           for r in ok if r["min_traction_margin"] < LOW_MARGIN]
+    margins = [r["min_traction_margin"] for r in ok if math.isfinite(r["min_traction_margin"])]
+    sens = sensitivity(study, ok) if len(ok) >= 2 else {}
+    ranking = {
+        col: sorted(((p, e[col]) for p, e in sens.items() if col in e),
+                    key=lambda pe: -pe[1])
+        for col in SENSITIVITY_OUTPUTS
+    }
+    return {
+        "schema": "omni_vehicle.study.sweep/1",
+        "study": study.name,
+        "fingerprint": study.fingerprint(),
+        "sizing": study.sizing,
+        "varied": study.varied_paths,
+        "scenarios": list(study.scenarios),
+        "cases": len(rows),
+        "ok": len(ok),
+        "invalid": [{"case_id": r["case_id"], "reason": r["reason"]}
+                    for r in rows if r["status"] == "invalid"],
+        "failed": [{"case_id": r["case_id"], "reason": r["reason"]}
+                   for r in rows if r["status"] == "failed"],
+        "ratings": ratings,
+        "saturating": saturating,
+        "slipping": slipping,
+        "low_margin": low,
+        "low_margin_threshold": LOW_MARGIN,
+        "min_traction_margin": min(margins) if margins else None,
+        "sensitivity": sens,
+        "sensitivity_ranking": {c: [p for p, _ in r] for c, r in ranking.items()},
+    }
+
+
+def _case_text(rows_by_id: dict, cid: int | None, study) -> str:
+    if cid is None:
+        return "n/a"
+    r = rows_by_id[cid]
+    parts = [f"{p} = {_label(r[p])}" for p in study.varied_paths] + [r["scenario"]]
+    return f"case {cid} ({', '.join(parts)})"
+
+
+def envelope_markdown(study, env: dict, rows: list[dict]) -> str:
+    """``sweep.md``: the envelope for a reader."""
+    by_id = {r["case_id"]: r for r in rows}
+    lines = [f"# Study {env['study']}", ""]
+    lines.append(
+        f"{env['cases']} cases ({env['ok']} ok, {len(env['invalid'])} invalid, "
+        f"{len(env['failed'])} failed); varied: {', '.join(env['varied']) or 'nothing'}; "
+        f"scenarios: {', '.join(env['scenarios'])}; sizing: {env['sizing']} "
+        + ("(the vehicle file's motor limits hold; saturation reported)."
+           if env["sizing"] == "limits" else
+           "(torque and power limits lifted: peaks are the demand).")
+    )
+    lines += ["", "## Motor ratings that cover every case", "",
+              "| motor | rating | value | base vehicle limit | set by |", "|---|---|---|---|---|"]
+    for kind in MOTOR_CLASSES:
+        r = env["ratings"][kind]
+        lim = r["base_vehicle_limits"]
+        base = {"peak_torque_Nm": lim["torque_Nm"], "continuous_torque_Nm": lim["torque_Nm"],
+                "peak_speed_radps": lim["speed_radps"], "peak_power_W": lim["power_W"]}
+        for name, _ in RATINGS:
+            v = r[name]["value"]
+            lines.append(
+                f"| {kind} | {name} | {'n/a' if v is None else f'{v:.4g}'} | {base[name]:.4g} | "
+                f"{_case_text(by_id, r[name]['case_id'], study)} |"
+            )
+    lines += ["", "## Saturation, slip and traction margin", ""]
+    sat = env["saturating"]
+    lines.append(
+        f"Saturating cases: {len(sat)}"
+        + (": " + "; ".join(f"{s['case_id']} ({s['saturated']})" for s in sat[:40]) if sat
+           else " (no motor reached its torque limit).")
+        + (" ..." if len(sat) > 40 else "")
+    )
+    lines.append(
+        f"Predicted slip (margin < 0): {len(env['slipping'])} case(s)"
+        + (": " + ", ".join(str(s["case_id"]) for s in env["slipping"][:40])
+           if env["slipping"] else ".")
+    )
+    lines.append(
+        f"Traction margin under {LOW_MARGIN:g}: {len(env['low_margin'])} case(s)"
+        + (": " + ", ".join(str(s["case_id"]) for s in env["low_margin"][:40])
+           if env["low_margin"] else ".")
+        + (f" Smallest margin over the envelope: {env['min_traction_margin']:.3f}."
+           if env["min_traction_margin"] is not None else "")
+    )
+    if env["invalid"] or env["failed"]:
+        lines += ["", "## Cases that did not run", ""]
+        for s in env["invalid"][:40]:
+            lines.append(f"- case {s['case_id']} invalid: {s['reason']}")
+        for s in env["failed"][:40]:
+            lines.append(f"- case {s['case_id']} failed: {s['reason']}")
+    if env["sensitivity"]:
+        lines += ["", "## What changes them most", "",
+                  "Spread of each output's mean over a parameter's levels (one factor at a "
+                  "time, the others averaged out).", "",
+                  "| parameter | " + " | ".join(SENSITIVITY_OUTPUTS) + " |",
+                  "|---|" + "---|" * len(SENSITIVITY_OUTPUTS)]
+        for p, e in env["sensitivity"].items():
+            cells = [f"{e[c]:.4g}" if c in e else "n/a" for c in SENSITIVITY_OUTPUTS]
+            lines.append(f"| {p} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_figures(study, rows: list[dict], out: Path) -> dict[str, Path]:
+    """Torques against each varied parameter, grid heatmaps, the traction margin."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = [r for r in rows if r["status"] == "ok"]
+    figs: dict[str, Path] = {}
+    if not ok:
+        return figs
+    fig_dir = out / "figures"
+    fig_dir.mkdir(exist_ok=True)
+    scen = list(study.scenarios)
+    for i, path in enumerate(study.varied_paths):
+        fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+        vals = [r[path] for r in ok]
+        x = _numeric_levels(vals)
+        labels = None
+        if x is None:
+            labels = sorted({_label(v) for v in vals})
+            x = np.asarray([labels.index(_label(v)) for v in vals], dtype=float)
+        for ax, col, title in ((axes[0], "wheel_peak_torque_Nm", "peak wheel torque"),
+                               (axes[1], "steer_peak_torque_Nm", "peak steering torque")):
+            for s in scen:
+                sel = [j for j, r in enumerate(ok) if r["scenario"] == s]
+                ax.plot(x[sel], [ok[j][col] for j in sel], "o", label=s, alpha=0.7)
+            ax.set_xlabel(path)
+            ax.set_ylabel(f"{title} (N m)")
+            ax.grid(True, alpha=0.3)
+            if labels is not None:
+                ax.set_xticks(range(len(labels)), labels, rotation=30, fontsize=7)
+        axes[0].legend(fontsize=8)
+        fig.tight_layout()
+        name = f"torque_vs_{i}_{_safe(path)}.png"
+        fig.savefig(fig_dir / name, dpi=90)
+        plt.close(fig)
+        figs[name] = fig_dir / name
+    grid = [a for a in study.axes if not a.is_range]
+    for a in range(len(grid)):
+        for b in range(a + 1, len(grid)):
+            pa, pb = grid[a].path, grid[b].path
+            la = [_label(v) for v in grid[a].values]
+            lb = [_label(v) for v in grid[b].values]
+            fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+            for ax, col in ((axes[0], "wheel_peak_torque_Nm"), (axes[1], "min_traction_margin")):
+                m = np.full((len(lb), len(la)), np.nan)
+                for r in ok:
+                    ia, ib = la.index(_label(r[pa])), lb.index(_label(r[pb]))
+                    v = r[col]
+                    worse = np.isnan(m[ib, ia]) or (
+                        v < m[ib, ia] if col == "min_traction_margin" else v > m[ib, ia])
+                    if worse:
+                        m[ib, ia] = v
+                im = ax.imshow(m, origin="lower", aspect="auto", cmap="viridis")
+                ax.set_xticks(range(len(la)), la, rotation=30, fontsize=7)
+                ax.set_yticks(range(len(lb)), lb, fontsize=7)
+                ax.set_xlabel(pa)
+                ax.set_ylabel(pb)
+                ax.set_title(f"{col} (worst over the other factors)", fontsize=9)
+                fig.colorbar(im, ax=ax)
+            fig.tight_layout()
+            name = f"heatmap_{a}_{b}_{_safe(pa)}__{_safe(pb)}.png"
+            fig.savefig(fig_dir / name, dpi=90)
+            plt.close(fig)
+            figs[name] = fig_dir / name
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for s in scen:
+        sel = [r for r in ok if r["scenario"] == s]
+        ax.plot([r["case_id"] for r in sel], [r["min_traction_margin"] for r in sel], "o",
+                label=s, alpha=0.7)
+    ax.axhline(LOW_MARGIN, color="orange", ls="--", label=f"margin {LOW_MARGIN:g}")
+    ax.axhline(0.0, color="red", ls="-", label="slip")
+    ax.set_xlabel("case_id")
+    ax.set_ylabel("min traction margin")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(fig_dir / "traction_margin.png", dpi=90)
+    plt.close(fig)
+    figs["traction_margin.png"] = fig_dir / "traction_margin.png"
+    return figs
+
+
+def _safe(path: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in path).strip("_")
+
+
+def write_envelope(study, rows: list[dict], out: Path) -> dict[str, Path]:
+    """Write ``sweep.json``, ``sweep.md`` and the figures; return {name: path}."""
+    from omni_vehicle.study.sweep import _write_atomic
+
+    env = envelope(study, rows)
+    files = {"sweep.json": out / "sweep.json", "sweep.md": out / "sweep.md"}
+    _write_atomic(files["sweep.json"], json.dumps(_jsonable(env), indent=2) + "\n")
+    _write_atomic(files["sweep.md"], envelope_markdown(study, env, rows))
+    files.update(write_figures(study, rows, out))
+    return files
+
+
+def _jsonable(x):
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    return x
+
+
+__all__ = ["LOW_MARGIN", "METRIC_COLUMNS", "envelope", "write_envelope"]

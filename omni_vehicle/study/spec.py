@@ -1,0 +1,437 @@
+"""Study files: what to vary, over which scenarios, and the list of cases that makes.
+
+A study file is YAML with a top-level ``study`` mapping::
+
+    study:
+      name: payload                    # label (default: the file name)
+      vehicle: ""                      # base vehicle file; "" = the shipped navy_vehicle.yaml
+      scenarios: [fig14, short]        # shipped names (config/maneuver_<name>.yaml) or paths
+      surfaces: []                     # optional: values passed as Simulator(surface=...)
+      controller: {}                   # ControllerConfig fields (the plant's controller.*)
+      kinematics: {}                   # LoopConfig fields: rate_hz, dt_s, heading_source,
+                                       #   hold_s, max_*_accel_*, max_*_radps ...
+      simulator: {}                    # more Simulator keyword arguments, passed as given
+      sizing: limits                   # limits (the vehicle file's, saturation reported) or
+                                       #   demand (motor torque and power limits lifted)
+      vary:                            # parameter paths of the vehicle YAML layout
+        payload_mass_kg: [2000.0, 4535.9237, 6000.0]       # a list: a grid axis
+        payload_com_m: [[0.0, 0.0], [0.5, 0.0]]             # values may be lists too
+        material.friction_coefficient: {low: 0.3, high: 0.9}  # a range: sampled
+        payload_com_m[0]: {low: -0.5, high: 0.5}          # one element of a list
+      samples: {method: lhs, n: 32, seed: 1}   # for ranges: lhs (Latin hypercube) or sobol
+      batch_size: 0                    # cases per task; 0 = chosen from the case count
+
+The cases are the full factorial of the grid axes, times the sample points of the ranges
+(``scipy.stats.qmc``, seeded: the same file gives the same points), times the scenarios, times
+the surfaces. Each case has a stable ``case_id`` (its index in that order) and its values under
+their parameter paths. Validation happens at load time and names the path and the rule; a
+sampled vehicle that breaks a rule of the model (a negative mass, say) is not an error of the
+study: that case is recorded as invalid with the model's reason.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+SIZING_MODES = ("limits", "demand")
+SAMPLE_METHODS = ("lhs", "sobol")
+_KEYS = {
+    "name", "vehicle", "scenarios", "surfaces", "controller", "kinematics", "simulator",
+    "sizing", "vary", "samples", "batch_size",
+}
+_PATH_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*(\[\d+\])?$")
+#: Torque and power limits of ``sizing: demand`` (N m, W): far above anything a vehicle of
+#: this kind asks for, so the controllers never saturate and the peaks are the demand.
+DEMAND_LIMIT = 1.0e9
+
+
+class StudyError(ValueError):
+    """A study file that cannot run: one line naming the path and the rule."""
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One ``vary`` entry: a grid of values or a sampled range."""
+
+    path: str
+    values: tuple | None = None  # grid
+    low: float | None = None  # range
+    high: float | None = None
+
+    @property
+    def is_range(self) -> bool:
+        return self.values is None
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run of a study: a vehicle variant on one scenario (and surface)."""
+
+    case_id: int
+    values: dict[str, Any]  # parameter path -> value
+    scenario: str
+    surface: Any = None
+
+
+@dataclass
+class Study:
+    """A validated study file (module docstring)."""
+
+    name: str
+    source: Path | None
+    base_vehicle: dict
+    vehicle_file: str
+    scenarios: dict[str, Any]  # label -> Scenario
+    surfaces: list
+    controller: dict
+    kinematics: dict
+    simulator: dict
+    sizing: str
+    axes: list[Axis]
+    samples: dict
+    batch_size: int
+    raw: dict = field(repr=False, default_factory=dict)
+
+    @property
+    def grid_paths(self) -> list[str]:
+        return [a.path for a in self.axes if not a.is_range]
+
+    @property
+    def varied_paths(self) -> list[str]:
+        return [a.path for a in self.axes]
+
+    def fingerprint(self) -> str:
+        """Hash of everything that decides the results (resuming needs the same study)."""
+        doc = {k: v for k, v in self.raw.items() if k not in ("name", "batch_size")}
+        doc["_base_vehicle"] = self.base_vehicle
+        doc["_scenarios"] = {k: s.to_dict() for k, s in self.scenarios.items()}
+        text = json.dumps(doc, sort_keys=True, default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def cases(self) -> list[Case]:
+        """Every case, in the stable order of the module docstring."""
+        grid = [a for a in self.axes if not a.is_range]
+        ranges = [a for a in self.axes if a.is_range]
+        points = sample_points(ranges, self.samples) if ranges else [()]
+        combos = list(itertools.product(*[a.values for a in grid])) if grid else [()]
+        surfaces = self.surfaces or [None]
+        out = []
+        for combo in combos:
+            for point in points:
+                values = {a.path: v for a, v in zip(grid, combo, strict=True)}
+                values.update({a.path: v for a, v in zip(ranges, point, strict=True)})
+                for scen in self.scenarios:
+                    for surface in surfaces:
+                        out.append(Case(len(out), values, scen, surface))
+        return out
+
+    def batch_size_for(self, n_cases: int, workers: int) -> int:
+        """Cases per task: the file's ``batch_size``, else about 8 tasks per worker (>= 1)."""
+        if self.batch_size > 0:
+            return self.batch_size
+        return max(1, min(64, math.ceil(n_cases / max(1, 8 * workers))))
+
+
+def sample_points(ranges: list[Axis], samples: dict) -> list[tuple[float, ...]]:
+    """The seeded ``scipy.stats.qmc`` points of the range axes, scaled to [low, high]."""
+    from scipy.stats import qmc
+
+    d = len(ranges)
+    method, n, seed = samples["method"], samples["n"], samples["seed"]
+    if method == "sobol":
+        engine = qmc.Sobol(d=d, scramble=True, seed=seed)
+    else:
+        engine = qmc.LatinHypercube(d=d, seed=seed)
+    unit = engine.random(n)
+    scaled = qmc.scale(unit, [a.low for a in ranges], [a.high for a in ranges])
+    return [tuple(float(v) for v in row) for row in scaled]
+
+
+# ---------------------------------------------------------------------------------- paths
+def split_path(path: str) -> tuple[list[str], int | None]:
+    """``"a.b[1]"`` -> (["a", "b"], 1)."""
+    index = None
+    m = re.search(r"\[(\d+)\]$", path)
+    if m:
+        index = int(m.group(1))
+        path = path[: m.start()]
+    return path.split("."), index
+
+
+def get_path(doc: dict, path: str) -> Any:
+    """The value at ``path`` in a vehicle mapping (KeyError naming the missing part)."""
+    keys, index = split_path(path)
+    node: Any = doc
+    for i, k in enumerate(keys):
+        if not isinstance(node, dict) or k not in node:
+            raise KeyError(".".join(keys[: i + 1]))
+        node = node[k]
+    if index is not None:
+        if not isinstance(node, list) or index >= len(node):
+            raise KeyError(path)
+        node = node[index]
+    return node
+
+
+def set_path(doc: dict, path: str, value: Any) -> None:
+    """Set ``path`` in ``doc`` (which must already hold it), in place."""
+    keys, index = split_path(path)
+    node = doc
+    for k in keys[:-1]:
+        node = node[k]
+    if index is None:
+        node[keys[-1]] = value
+    else:
+        node[keys[-1]] = list(node[keys[-1]])
+        node[keys[-1]][index] = value
+
+
+def vehicle_variant(base: dict, values: dict[str, Any], sizing: str) -> dict:
+    """A copy of the base vehicle mapping with ``values`` set (and demand sizing applied)."""
+    doc = json.loads(json.dumps(base))
+    for path, value in values.items():
+        set_path(doc, path, value)
+    if sizing == "demand":
+        pods = doc.setdefault("pods", {})
+        for entry in pods.values():
+            if not isinstance(entry, dict):
+                continue
+            for motor in ("steer_motor", "wheel_motor"):
+                if motor in entry or entry is pods.get("defaults"):
+                    m = dict(entry.get(motor) or {})
+                    m["torque_Nm"] = DEMAND_LIMIT
+                    m["power_W"] = DEMAND_LIMIT
+                    entry[motor] = m
+    return doc
+
+
+# ---------------------------------------------------------------------------------- loading
+def default_vehicle_path() -> Path:
+    """The shipped ``navy_vehicle.yaml``, from the same directories as the shipped scenarios."""
+    from omni_vehicle.scenario import config_dir_candidates
+
+    for d in config_dir_candidates():
+        if (d / "navy_vehicle.yaml").is_file():
+            return d / "navy_vehicle.yaml"
+    raise StudyError("the shipped navy_vehicle.yaml was not found; give study.vehicle")
+
+
+def _fail(where: str, rule: str) -> StudyError:
+    return StudyError(f"{where}: {rule}")
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _shape_like(path: str, base_value: Any, value: Any, where: str) -> Any:
+    """Check a grid value against the base value's kind; numbers become float."""
+    if _is_number(base_value):
+        if not _is_number(value):
+            raise _fail(where, f"{path} takes a finite number, got {value!r}")
+        return float(value)
+    if isinstance(base_value, list):
+        if not isinstance(value, list) or len(value) != len(base_value) or not all(
+            _is_number(v) for v in value
+        ):
+            raise _fail(where, f"{path} takes a list of {len(base_value)} finite numbers, "
+                        f"got {value!r}")
+        return [float(v) for v in value]
+    if isinstance(base_value, dict):
+        raise _fail(where, f"{path} is a mapping; vary one of its fields ({path}.<field>)")
+    if not isinstance(value, type(base_value)):
+        raise _fail(where, f"{path} takes a {type(base_value).__name__}, got {value!r}")
+    return value
+
+
+def scenario_path(name: str, base_dir: Path | None) -> Path:
+    """A scenario name (``fig14`` -> config/maneuver_fig14.yaml) or a path, as a Path."""
+    from omni_vehicle.scenario import config_dir_candidates
+
+    p = Path(name)
+    if p.suffix in (".yaml", ".yml"):
+        if not p.is_absolute() and base_dir is not None and (base_dir / p).is_file():
+            return base_dir / p
+        return p
+    for d in config_dir_candidates():
+        candidate = d / f"maneuver_{name}.yaml"
+        if candidate.is_file():
+            return candidate
+    raise FileNotFoundError(name)
+
+
+def load_study(path: str | os.PathLike | None = None, doc: dict | None = None) -> Study:
+    """Read and validate a study file (or a mapping already loaded).
+
+    Raises
+    ------
+    StudyError
+        Naming the file, the path in it and the rule broken, e.g.
+        ``study.vary.payload_mass_kg[1]: payload_mass_kg takes a finite number, got 'x'``.
+    """
+    from omni_vehicle.model import ControllerConfig, Vehicle
+    from omni_vehicle.model.vehicle import _find_vehicle_section
+    from omni_vehicle.scenario import load_scenario
+    from omni_vehicle.study.runner import LoopConfig
+
+    source = Path(path) if path is not None else None
+    label = str(source) if source is not None else "study"
+    if doc is None:
+        try:
+            doc = yaml.safe_load(Path(path).read_text())
+        except OSError as exc:
+            raise StudyError(f"cannot read study file {label}: {exc.strerror}") from None
+        except yaml.YAMLError as exc:
+            raise StudyError(f"study file {label} is not valid YAML: {exc}") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("study"), dict):
+        raise StudyError(f"{label}: must have a top-level 'study' mapping")
+    raw = doc["study"]
+    unknown = sorted(set(raw) - _KEYS)
+    if unknown:
+        raise _fail(f"{label}: study", f"unknown key(s) {unknown}; allowed: {sorted(_KEYS)}")
+    base_dir = source.parent if source is not None else None
+
+    # base vehicle
+    vfile = raw.get("vehicle") or ""
+    if not isinstance(vfile, str):
+        raise _fail(f"{label}: study.vehicle", f"must be a file name, got {vfile!r}")
+    vpath = Path(vfile) if vfile else default_vehicle_path()
+    if vfile and not vpath.is_absolute() and base_dir is not None and (base_dir / vpath).is_file():
+        vpath = base_dir / vpath
+    try:
+        section = _find_vehicle_section(yaml.safe_load(vpath.read_text()))
+    except OSError as exc:
+        raise _fail(f"{label}: study.vehicle", f"cannot read {vpath}: {exc.strerror}") from None
+    if not isinstance(section, dict):
+        raise _fail(f"{label}: study.vehicle", f"{vpath} has no 'vehicle' section")
+    try:
+        Vehicle.from_dict(section)
+    except ValueError as exc:
+        raise _fail(f"{label}: study.vehicle", f"{vpath}: {exc}") from None
+
+    # scenarios
+    names = raw.get("scenarios", ["fig14"])
+    if isinstance(names, str):
+        names = [names]
+    if not isinstance(names, list) or not names:
+        raise _fail(f"{label}: study.scenarios", f"must be a non-empty list, got {names!r}")
+    scenarios = {}
+    for i, name in enumerate(names):
+        where = f"{label}: study.scenarios[{i}]"
+        if not isinstance(name, str) or not name:
+            raise _fail(where, f"must be a scenario name or file, got {name!r}")
+        try:
+            p = scenario_path(name, base_dir)
+            scen = load_scenario(p)
+        except FileNotFoundError:
+            raise _fail(where, f"no shipped scenario maneuver_{name}.yaml and not a "
+                        ".yaml path") from None
+        except ValueError as exc:
+            raise _fail(where, str(exc)) from None
+        key = Path(name).stem if name.endswith((".yaml", ".yml")) else name
+        if key in scenarios:
+            raise _fail(where, f"scenario {key!r} is listed twice")
+        scenarios[key] = scen
+
+    surfaces = raw.get("surfaces") or []
+    if not isinstance(surfaces, list):
+        raise _fail(f"{label}: study.surfaces", f"must be a list, got {surfaces!r}")
+
+    # controller, kinematics, simulator
+    controller = raw.get("controller") or {}
+    if not isinstance(controller, dict):
+        raise _fail(f"{label}: study.controller", f"must be a mapping, got {controller!r}")
+    try:
+        ControllerConfig(**controller)
+    except (TypeError, ValueError) as exc:
+        raise _fail(f"{label}: study.controller", str(exc)) from None
+    kin = raw.get("kinematics") or {}
+    if not isinstance(kin, dict):
+        raise _fail(f"{label}: study.kinematics", f"must be a mapping, got {kin!r}")
+    try:
+        LoopConfig(**kin)
+    except (TypeError, ValueError) as exc:
+        raise _fail(f"{label}: study.kinematics", str(exc)) from None
+    simulator = raw.get("simulator") or {}
+    if not isinstance(simulator, dict):
+        raise _fail(f"{label}: study.simulator", f"must be a mapping, got {simulator!r}")
+    for reserved in ("dt_s", "controller"):
+        if reserved in simulator:
+            raise _fail(f"{label}: study.simulator.{reserved}",
+                        "is set by study.kinematics / study.controller")
+
+    sizing = raw.get("sizing", "limits")
+    if sizing not in SIZING_MODES:
+        raise _fail(f"{label}: study.sizing", f"must be one of {SIZING_MODES}, got {sizing!r}")
+
+    # vary
+    vary = raw.get("vary") or {}
+    if not isinstance(vary, dict):
+        raise _fail(f"{label}: study.vary", f"must be a mapping of parameter paths, got {vary!r}")
+    axes = []
+    for vpath_, spec in vary.items():
+        where = f"{label}: study.vary.{vpath_}"
+        if not isinstance(vpath_, str) or not _PATH_RE.match(vpath_):
+            raise _fail(where, "a parameter path is dotted keys of the vehicle YAML layout, "
+                        "optionally ending in [index]")
+        try:
+            base_value = get_path(section, vpath_)
+        except KeyError as exc:
+            raise _fail(where, f"{exc.args[0]} is not in the base vehicle ({vpath}); give a "
+                        "path of its YAML layout, e.g. pods.defaults.offset_m") from None
+        if isinstance(spec, dict):
+            bad = sorted(set(spec) - {"low", "high"})
+            if bad or "low" not in spec or "high" not in spec:
+                raise _fail(where, "a range is {low: L, high: H}")
+            if not _is_number(base_value):
+                raise _fail(where, "only a number can take a range (use [index] for one "
+                            "element of a list)")
+            low, high = spec["low"], spec["high"]
+            if not (_is_number(low) and _is_number(high) and low < high):
+                raise _fail(where, f"low and high must be finite numbers with low < high, got "
+                            f"{low!r}, {high!r}")
+            axes.append(Axis(vpath_, low=float(low), high=float(high)))
+        elif isinstance(spec, list):
+            if not spec:
+                raise _fail(where, "a grid axis needs at least one value")
+            values = tuple(
+                _shape_like(vpath_, base_value, v, f"{where}[{i}]") for i, v in enumerate(spec)
+            )
+            axes.append(Axis(vpath_, values=values))
+        else:
+            raise _fail(where, "give a list of values (grid axis) or {low, high} (sampled range)")
+
+    samples = raw.get("samples") or {}
+    if not isinstance(samples, dict) or set(samples) - {"method", "n", "seed"}:
+        raise _fail(f"{label}: study.samples", "is {method: lhs|sobol, n: N, seed: S}")
+    samples = {"method": samples.get("method", "lhs"), "n": samples.get("n", 16),
+               "seed": samples.get("seed", 0)}
+    if samples["method"] not in SAMPLE_METHODS:
+        raise _fail(f"{label}: study.samples.method",
+                    f"must be one of {SAMPLE_METHODS}, got {samples['method']!r}")
+    for k in ("n", "seed"):
+        v = samples[k]
+        if not isinstance(v, int) or isinstance(v, bool) or v < (1 if k == "n" else 0):
+            raise _fail(f"{label}: study.samples.{k}",
+                        f"must be an integer >= {1 if k == 'n' else 0}, got {v!r}")
+    batch = raw.get("batch_size", 0)
+    if not isinstance(batch, int) or isinstance(batch, bool) or batch < 0:
+        raise _fail(f"{label}: study.batch_size", f"must be an integer >= 0, got {batch!r}")
+
+    name = raw.get("name") or (source.stem if source is not None else "study")
+    return Study(
+        name=str(name), source=source, base_vehicle=section, vehicle_file=str(vpath),
+        scenarios=scenarios, surfaces=surfaces, controller=controller, kinematics=kin,
+        simulator=simulator, sizing=sizing, axes=axes, samples=samples, batch_size=batch,
+        raw=raw,
+    )

@@ -1,0 +1,285 @@
+"""Running a study: batches of cases, serially or on Dask, resumable and loss-free.
+
+:func:`run_sweep` cuts the cases into batches (``batch_size``, stored in ``DIR/study.json`` on
+the first run so a rerun cuts them the same way) and sends each batch as one task to Dask
+workers: by default a ``LocalCluster`` of worker processes on 127.0.0.1 (``workers``, default
+all cores), or the existing cluster at ``scheduler`` (``tcp://host:8786``). ``workers=0`` runs
+the batches in this process, without Dask.
+
+Loss-free: each finished batch is written as it arrives, atomically (``batches/<k>.json.tmp``,
+fsync, rename), by this process (the workers need no shared disk). A rerun with the same study
+and output directory skips the batches already on disk; a different study in the same directory
+is refused. A worker killed mid-batch loses nothing: the scheduler gives its batch to another
+worker (Dask's ``allowed-failures``), and since batches are files named by their index and the
+result table is built from those files, no case is counted twice. ``results.csv`` is written at
+the end from all batch files (sorted by ``case_id``, floats as Python's shortest repr), so it
+does not depend on the worker count or on where the cases ran.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from omni_vehicle.study.cases import Payload, columns, evaluate_batch
+from omni_vehicle.study.spec import Study, StudyError, load_study
+
+STATE_FILE = "study.json"
+BATCH_DIR = "batches"
+
+
+@dataclass
+class SweepResult:
+    """What :func:`run_sweep` did."""
+
+    out_dir: Path
+    n_cases: int
+    rows: list[dict[str, Any]]
+    batches_total: int
+    batches_skipped: int  # already on disk from an earlier run
+    batches_run: int
+    wall_s: float
+    workers: int  # 0 = in process
+    files: dict[str, Path] = field(default_factory=dict)
+
+    @property
+    def failed(self) -> int:
+        return sum(r["status"] != "ok" for r in self.rows)
+
+
+def payload_of(study: Study) -> Payload:
+    """The plain-data :class:`Payload` of ``study``."""
+    return Payload(
+        base_vehicle=study.base_vehicle,
+        scenarios={k: s.to_dict()["scenario"] for k, s in study.scenarios.items()},
+        controller=dict(study.controller),
+        kinematics=dict(study.kinematics),
+        simulator=dict(study.simulator),
+        sizing=study.sizing,
+    )
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _batch_path(out: Path, k: int) -> Path:
+    return out / BATCH_DIR / f"batch_{k:05d}.json"
+
+
+def _prepare(study: Study, out: Path, n_cases: int, batch_size: int) -> int:
+    """Create or check ``DIR/study.json``; return the batch size in force."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / BATCH_DIR).mkdir(exist_ok=True)
+    state_path = out / STATE_FILE
+    fp = study.fingerprint()
+    if state_path.is_file():
+        try:
+            state = json.loads(state_path.read_text())
+        except (OSError, ValueError) as exc:
+            raise StudyError(f"{state_path} is unreadable ({exc}); choose another --out") from None
+        if state.get("fingerprint") != fp or state.get("n_cases") != n_cases:
+            raise StudyError(
+                f"{out} holds the results of another study (fingerprint "
+                f"{state.get('fingerprint')}, this one {fp}); choose another --out"
+            )
+        return int(state["batch_size"])
+    _write_atomic(state_path, json.dumps({
+        "study": study.name, "fingerprint": fp, "n_cases": n_cases, "batch_size": batch_size,
+        "source": str(study.source) if study.source else None,
+    }, indent=2) + "\n")
+    return batch_size
+
+
+def _done_batches(out: Path, fp: str, batches: list[list]) -> dict[int, list[dict]]:
+    done = {}
+    for k, cases in enumerate(batches):
+        p = _batch_path(out, k)
+        if not p.is_file():
+            continue
+        try:
+            data = json.loads(p.read_text())
+        except (OSError, ValueError):
+            continue  # not a complete file (cannot happen with the rename): run it again
+        if data.get("fingerprint") == fp and data.get("case_ids") == [c.case_id for c in cases]:
+            done[k] = data["rows"]
+    return done
+
+
+class _Progress:
+    """Cases done and failed with an ETA (tqdm on stderr), or nothing."""
+
+    def __init__(self, total: int, initial: int, enabled: bool):
+        self.bar = None
+        self.failed = 0
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=initial, unit="case", desc="sweep",
+                            dynamic_ncols=True)
+
+    def update(self, rows: list[dict]) -> None:
+        self.failed += sum(r["status"] != "ok" for r in rows)
+        if self.bar is not None:
+            self.bar.set_postfix(failed=self.failed, refresh=False)
+            self.bar.update(len(rows))
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _local_cluster(workers: int):
+    from dask.distributed import LocalCluster
+
+    return LocalCluster(
+        n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address=None, silence_logs=40,
+    )
+
+
+def run_sweep(
+    study: Study | str | os.PathLike,
+    out_dir: str | os.PathLike,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = False,
+    report: bool = True,
+    evaluate: Callable[[Payload, list], list[dict]] | None = None,
+) -> SweepResult:
+    """Run every case of ``study`` not yet in ``out_dir``; write results and the envelope.
+
+    Parameters
+    ----------
+    study : Study or path
+        A loaded study or its file.
+    out_dir : path
+        Output directory (created); reruns resume in it.
+    workers : int, optional
+        Local worker processes (default: all cores); 0 runs in this process without Dask.
+        Ignored with ``scheduler``.
+    scheduler : str, optional
+        Address of an existing Dask scheduler (``tcp://host:8786``).
+    progress : bool
+        Show a progress bar (cases done, failed, ETA) on stderr.
+    report : bool
+        Write ``sweep.md``, ``sweep.json`` and the figures after ``results.csv``.
+    evaluate : callable, optional
+        Replaces :func:`omni_vehicle.study.cases.evaluate_batch` (tests inject faults with it).
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    StudyError
+        For an invalid study, or an output directory holding another study.
+    """
+    t_start = time.monotonic()
+    if not isinstance(study, Study):
+        study = load_study(study)
+    out = Path(out_dir)
+    cases = study.cases()
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if workers < 0:
+        raise StudyError(f"workers must be >= 0, got {workers}")
+    size = study.batch_size_for(len(cases), max(workers, 1))
+    size = _prepare(study, out, len(cases), size)
+    batches = [cases[i : i + size] for i in range(0, len(cases), size)]
+    fp = study.fingerprint()
+    done = _done_batches(out, fp, batches)
+    todo = [k for k in range(len(batches)) if k not in done]
+    payload = payload_of(study)
+    evaluate = evaluate or evaluate_batch
+    bar = _Progress(len(cases), sum(len(batches[k]) for k in done), progress)
+
+    def store(k: int, rows: list[dict]) -> None:
+        _write_atomic(_batch_path(out, k), json.dumps(
+            {"fingerprint": fp, "batch": k, "case_ids": [c.case_id for c in batches[k]],
+             "rows": rows}) + "\n")
+        done[k] = rows
+        bar.update(rows)
+
+    used_workers = 0
+    try:
+        if todo and scheduler is None and workers == 0:
+            for k in todo:
+                store(k, evaluate(payload, batches[k]))
+        elif todo:
+            from dask.distributed import Client, as_completed
+
+            cluster = None
+            if scheduler is None:
+                cluster = _local_cluster(workers)
+                client = Client(cluster)
+            else:
+                client = Client(scheduler, timeout="30s")
+            try:
+                used_workers = len(client.scheduler_info(n_workers=-1)["workers"]) \
+                    if scheduler else workers
+                remote_payload = client.scatter(payload, broadcast=True)
+                futures = {
+                    client.submit(evaluate, remote_payload, batches[k], pure=False,
+                                  key=f"study-{fp}-batch-{k}"): k
+                    for k in todo
+                }
+                for fut in as_completed(futures):
+                    store(futures[fut], fut.result())
+            finally:
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+    finally:
+        bar.close()
+
+    rows = [r for k in range(len(batches)) for r in done[k]]
+    ids = [r["case_id"] for r in rows]
+    if ids != [c.case_id for c in cases]:  # each case exactly once, in order
+        raise RuntimeError(f"{out}: batch files do not hold every case exactly once")
+    header = columns(study.varied_paths, bool(study.surfaces))
+    files = {"results.csv": out / "results.csv"}
+    _write_atomic(files["results.csv"], results_csv(rows, header))
+    result = SweepResult(out, len(cases), rows, len(batches), len(batches) - len(todo),
+                         len(todo), 0.0, used_workers, files)
+    if report:
+        from omni_vehicle.study.envelope import write_envelope
+
+        files.update(write_envelope(study, rows, out))
+    result.wall_s = time.monotonic() - t_start
+    return result
+
+
+def _cell(v: Any) -> str:
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else repr(v)
+    if isinstance(v, (list, tuple, dict)):
+        return json.dumps(v)
+    if v is None:
+        return ""
+    return str(v)
+
+
+def results_csv(rows: list[dict], header: list[str]) -> str:
+    """``results.csv`` text: one row per case, ``header`` columns, exact floats."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    for r in rows:
+        w.writerow([_cell(r.get(c)) for c in header])
+    return buf.getvalue()

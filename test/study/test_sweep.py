@@ -1,0 +1,169 @@
+"""Studies: validation, the case list, and sweeps that give the same bytes wherever they run."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from study_support import write_tiny_study
+
+from omni_vehicle.study.spec import StudyError, load_study
+from omni_vehicle.study.sweep import run_sweep
+
+
+def _study(tmp_path, body: str) -> Path:
+    p = tmp_path / "s.yaml"
+    p.write_text("study:\n" + body)
+    return p
+
+
+@pytest.mark.parametrize("body, message", [
+    ("  vary: {payload_mass: [1.0]}\n", r"study.vary.payload_mass: payload_mass is not in"),
+    ("  vary: {payload_mass_kg: ['x']}\n",
+     r"study.vary.payload_mass_kg\[0\]: payload_mass_kg takes a finite number, got 'x'"),
+    ("  vary: {payload_com_m: [[0.1]]}\n", r"payload_com_m takes a list of 2 finite numbers"),
+    ("  vary: {payload_com_m: {low: 0, high: 1}}\n", r"only a number can take a range"),
+    ("  vary: {payload_mass_kg: {low: 2, high: 1}}\n", r"low < high"),
+    ("  vary: {material: [1.0]}\n", r"material is a mapping; vary one of its fields"),
+    ("  sizing: peak\n", r"study.sizing: must be one of \('limits', 'demand'\)"),
+    ("  scenarios: [nowhere]\n", r"study.scenarios\[0\]: no shipped scenario maneuver_nowhere"),
+    ("  samples: {method: random}\n", r"study.samples.method: must be one of"),
+    ("  kinematics: {rate_hz: 300.0}\n", r"study.kinematics: 1 / rate_hz must be a whole"),
+    ("  controller: {wheel_kp: 1.0}\n", r"study.controller: .*wheel_kp"),
+    ("  colour: red\n", r"study: unknown key\(s\) \['colour'\]"),
+])
+def test_study_validation_names_the_path_and_the_rule(tmp_path, body, message):
+    with pytest.raises(StudyError, match=message):
+        load_study(_study(tmp_path, body))
+
+
+def test_cases_are_the_full_factorial_times_seeded_samples_times_scenarios(tmp_path):
+    p = _study(tmp_path, """  scenarios: [fig14, short]
+  vary:
+    payload_mass_kg: [2000.0, 3000.0, 4000.0]
+    payload_com_m[0]: [-0.3, 0.3]
+    material.friction_coefficient: {low: 0.3, high: 0.9}
+  samples: {method: lhs, n: 4, seed: 11}
+""")
+    cases = load_study(p).cases()
+    assert len(cases) == 3 * 2 * 4 * 2
+    assert [c.case_id for c in cases] == list(range(48))
+    mus = sorted({c.values["material.friction_coefficient"] for c in cases})
+    assert len(mus) == 4 and all(0.3 <= m <= 0.9 for m in mus)
+    # Latin hypercube: one point in each quarter of the range
+    assert sorted(int((m - 0.3) / 0.15) for m in mus) == [0, 1, 2, 3]
+    assert [c.values for c in load_study(p).cases()] == [c.values for c in cases]  # seeded
+    assert {c.scenario for c in cases} == {"fig14", "short"}
+
+
+def _serial(tmp_path, study):
+    return run_sweep(study, tmp_path / "serial", workers=0, report=False)
+
+
+def _csv(result) -> bytes:
+    return (result.out_dir / "results.csv").read_bytes()
+
+
+def test_sweep_is_bit_identical_serial_local_cluster_and_external_scheduler(tmp_path,
+                                                                         monkeypatch):
+    """Serial, 2 local processes (one of them killed holding a batch), 2 external workers."""
+    import cloudpickle
+    import study_support
+
+    cloudpickle.register_pickle_by_value(study_support)
+    marker = tmp_path / "crashed"
+    monkeypatch.setenv("STUDY_TEST_CRASH_MARKER", str(marker))
+    study = write_tiny_study(tmp_path)
+    serial = _serial(tmp_path, study)
+    rows = serial.rows
+    assert [r["status"] for r in rows] == ["ok", "ok", "ok", "ok", "invalid", "invalid"]
+    assert "payload_mass_kg must be >= 0" in rows[4]["reason"]
+    assert all(r["wheel_peak_torque_Nm"] > 0 for r in rows[:4])
+    header = _csv(serial).decode().splitlines()[0].split(",")
+    for col in ("case_id", "payload_mass_kg", "pods.defaults.offset_m", "scenario",
+                "wheel_peak_torque_Nm", "steer_energy_J", "min_traction_margin",
+                "peak_internal_force_N", "max_tracking_error_m", "saturated", "status"):
+        assert col in header
+    # the worker holding case 1 dies mid-batch: its batch is retried elsewhere, nothing is lost
+    local = run_sweep(study, tmp_path / "local", workers=2, report=False,
+                      evaluate=study_support.crash_once)
+    assert marker.exists()  # a worker process did die holding case 1
+    assert local.workers == 2 and local.batches_run == 6
+    assert [r["case_id"] for r in local.rows] == list(range(6))  # each case once
+    assert _csv(local) == _csv(serial)
+
+    env = dict(os.environ)
+    sched_file = tmp_path / "scheduler.json"
+    dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    procs = [subprocess.Popen([*dask, "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                               "--scheduler-file", str(sched_file)], env=env,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        from dask.distributed import Client
+
+        # the client waits (with this deadline) for the scheduler to write its file
+        client = Client(scheduler_file=str(sched_file), timeout="60s")
+        procs.append(subprocess.Popen(
+            [sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file",
+             str(sched_file), "--nworkers", "2", "--nthreads", "1", "--no-dashboard",
+             "--host", "127.0.0.1"], env=env, stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL))
+        client.wait_for_workers(2, timeout=60)
+        address = client.scheduler.address
+        client.close()
+        remote = run_sweep(study, tmp_path / "remote", scheduler=address, report=False)
+        assert remote.workers == 2
+        assert _csv(remote) == _csv(serial)
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
+
+
+def test_rerun_skips_finished_batches_and_redoes_only_what_is_missing(tmp_path):
+    study = write_tiny_study(tmp_path)
+    first = _serial(tmp_path, study)
+    before = _csv(first)
+    batches = sorted((first.out_dir / "batches").glob("batch_*.json"))
+    assert len(batches) == 6
+    batches[2].unlink()  # as if killed before batch 2 arrived
+    (first.out_dir / "batches" / "batch_00002.json.tmp").write_text('{"rows": [')  # torn write
+    calls = []
+
+    def counting(payload, cases):
+        from omni_vehicle.study.cases import evaluate_batch
+
+        calls.append([c.case_id for c in cases])
+        return evaluate_batch(payload, cases)
+
+    again = run_sweep(study, first.out_dir, workers=0, evaluate=counting, report=False)
+    assert calls == [[2]]
+    assert (again.batches_skipped, again.batches_run) == (5, 1)
+    assert _csv(again) == before
+    # another study in the same directory is refused, naming the directory
+    (tmp_path / "o").mkdir()
+    other = write_tiny_study(tmp_path / "o", extra="  sizing: demand\n")
+    with pytest.raises(StudyError, match="holds the results of another study"):
+        run_sweep(other, first.out_dir, workers=0)
+
+
+def test_sweep_cli_runs_a_study_and_rejects_a_bad_one(tmp_path):
+    from harness import REPO, cli_command
+
+    from omni_vehicle.study.cli import main
+
+    study = write_tiny_study(tmp_path)
+    assert main([str(study), "--out", str(tmp_path / "cli"), "--workers", "0"]) == 0
+    summary = json.loads((tmp_path / "cli" / "sweep.json").read_text())
+    assert summary["cases"] == 6 and summary["ok"] == 4 and len(summary["invalid"]) == 2
+    assert summary["ratings"]["wheel"]["peak_torque_Nm"]["case_id"] in range(4)
+    assert (tmp_path / "cli" / "sweep.md").read_text().startswith("# Study tiny")
+    assert (tmp_path / "cli" / "figures" / "traction_margin.png").is_file()
+    bad = _study(tmp_path, "  sizing: peak\n")
+    out = subprocess.run(cli_command("sweep", str(bad), "--out", str(tmp_path / "x")),
+                         capture_output=True, text=True, timeout=120, cwd=REPO)
+    assert out.returncode == 2
+    assert out.stderr.count("\n") == 1 and "study.sizing: must be one of" in out.stderr
