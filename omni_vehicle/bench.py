@@ -11,7 +11,9 @@ dict of plain numbers):
   count, recorder CPU;
 - ``latency``: cmd_vel -> pod_setpoints latency (p50 / p99);
 - ``system``: the node suite on the paper's manoeuvre as fast as possible (real-time factor), and
-  the cmd_vel flood.
+  the cmd_vel flood;
+- ``study``: design studies: Fig. 14 cases per second per core, parallel efficiency and Dask
+  overhead with 2 local workers, a whole study's wall time.
 
 The machine is shared and noisy: every number is a median of repeats, and speeds worth comparing
 are ratios measured in the same run. Timing never decides a test; this command only reports.
@@ -38,6 +40,7 @@ SECTIONS: dict[str, tuple[str, str, dict, dict]] = {
     ),
     "latency": ("omni_vehicle.benchmarks.latency", "latency_results", {"n": 100}, {}),
     "system": ("omni_vehicle.benchmarks.system", "system_results", {"quick": True}, {}),
+    "study": ("omni_vehicle.benchmarks.study", "bench_results", {"quick": True}, {}),
 }
 
 

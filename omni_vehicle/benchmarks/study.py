@@ -1,0 +1,147 @@
+"""Benchmarks of design studies (``omni-vehicle bench --only study``).
+
+Numbers (medians where repeated), all with the host-speed reference ``host_speed_model_step_us``
+(one ``Simulator.step()`` of the default vehicle, measured in the same run the way the plant
+section does):
+
+- ``case_s_fig14``: one Fig. 14 case in this process (offline closed loop + summary), split
+  into ``loop_s`` and ``summary_s``; ``cases_per_s_per_core`` = 1 / case_s_fig14;
+- ``parallel_efficiency_2_workers``: the same M cases serially in this process (T1) and on a
+  warmed-up 2-process LocalCluster (T2, cluster start excluded): T1 / (2 T2);
+- ``dask_overhead_per_case_s`` = (2 T2 - T1) / M, and as a fraction of a case;
+- ``study_wall_s``: a whole ``run_sweep`` of ``study_cases`` Fig. 14 cases on a fresh 2-worker
+  LocalCluster, cluster start and the envelope included (1,000 cases in full mode; quick mode
+  runs fewer and also gives the extrapolation to 1,000).
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+
+def host_speed_model_step_us() -> float:
+    """One ``Simulator.step()`` (median of 5 x 2000, us), as the plant section measures it."""
+    from omni_vehicle.model import Simulator, Vehicle
+
+    sim = Simulator(Vehicle.default(), dt_s=0.001)
+    sim.step(100)
+    samples = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(2000):
+            sim.step()
+        samples.append((time.perf_counter() - t0) / 2000 * 1e6)
+    return statistics.median(samples)
+
+
+def _study_file(d: Path, n_cases: int) -> Path:
+    """A study of ``n_cases`` Fig. 14 cases (payload mass over a grid)."""
+    masses = [2000.0 + 4000.0 * i / max(n_cases - 1, 1) for i in range(n_cases)]
+    p = d / f"bench_{n_cases}.yaml"
+    p.write_text("study:\n  name: bench\n  scenarios: [fig14]\n  vary:\n"
+                 f"    payload_mass_kg: {masses!r}\n")
+    return p
+
+
+def _warm(_=None) -> bool:
+    """Load the compiled kernels in a worker (what its first case would otherwise pay)."""
+    from omni_vehicle.model import InverseKinematics, Simulator, Vehicle
+
+    v = Vehicle.default()
+    Simulator(v).step(1)
+    InverseKinematics(v)
+    return True
+
+
+def bench_results(quick: bool = False) -> dict:
+    """All study benchmark numbers; ``quick`` = fewer repeats and a smaller whole study."""
+    from dask.distributed import Client, LocalCluster
+
+    from omni_vehicle.model import Vehicle
+    from omni_vehicle.scenario import Scenario
+    from omni_vehicle.study.runner import run_closed_loop
+    from omni_vehicle.study.spec import load_study
+    from omni_vehicle.study.sweep import run_sweep
+
+    results: dict = {"host_speed_model_step_us": host_speed_model_step_us()}
+    vehicle, scenario = Vehicle.default(), Scenario.default()
+    run_closed_loop(vehicle, scenario).summary()  # warm: kernels loaded, imports done
+    loops, sums = [], []
+    for _ in range(2 if quick else 5):
+        t0 = time.perf_counter()
+        res = run_closed_loop(vehicle, scenario)
+        t1 = time.perf_counter()
+        res.summary()
+        t2 = time.perf_counter()
+        loops.append(t1 - t0)
+        sums.append(t2 - t1)
+    case_s = statistics.median(a + b for a, b in zip(loops, sums, strict=True))
+    results.update(
+        scenario=f"fig14 ({scenario.duration_s:.1f} s + 0.5 s hold)",
+        case_s_fig14=case_s,
+        loop_s=statistics.median(loops),
+        summary_s=statistics.median(sums),
+        cases_per_s_per_core=1.0 / case_s,
+        cases_per_s_per_core_target=20.0,
+    )
+
+    m = 6 if quick else 16
+    with tempfile.TemporaryDirectory(prefix="omni_study_bench_") as tmp:
+        tmp = Path(tmp)
+        study = load_study(_study_file(tmp, m))
+        t0 = time.perf_counter()
+        run_sweep(study, tmp / "serial", workers=0, report=False)
+        t1_s = time.perf_counter() - t0
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None, silence_logs=40)
+        try:
+            with Client(cluster) as client:
+                client.run(_warm)
+                t0 = time.perf_counter()
+                run_sweep(study, tmp / "dask", scheduler=cluster.scheduler_address,
+                          report=False)
+                t2_s = time.perf_counter() - t0
+        finally:
+            cluster.close()
+        results.update(
+            parallel_cases=m,
+            serial_wall_s=t1_s,
+            dask_2_workers_wall_s=t2_s,
+            parallel_efficiency_2_workers=t1_s / (2.0 * t2_s),
+            parallel_efficiency_target=0.8,
+            dask_overhead_per_case_s=(2.0 * t2_s - t1_s) / m,
+            dask_overhead_fraction_of_case=(2.0 * t2_s - t1_s) / t1_s,
+            dask_overhead_target=0.10,
+        )
+
+        n = 20 if quick else 1000
+        big = load_study(_study_file(tmp, n))
+        t0 = time.perf_counter()
+        run_sweep(big, tmp / "big", workers=2)
+        wall = time.perf_counter() - t0
+        results.update(study_cases=n, study_wall_s=wall, study_workers=2,
+                       study_1000_cases_target_s=60.0)
+        if n != 1000:
+            results["study_1000_cases_wall_s_extrapolated"] = wall * 1000.0 / n
+    results["cpus"] = os.cpu_count()
+    return results
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the numbers (``--quick`` for the short version)."""
+    import argparse
+    import json
+
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true")
+    opts = p.parse_args(argv)
+    print(json.dumps(bench_results(quick=opts.quick), indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
