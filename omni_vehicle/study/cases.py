@@ -109,7 +109,7 @@ def evaluate_case(payload: Payload, case) -> dict[str, Any]:
     except (ValueError, TypeError) as exc:  # the model refused an option or a value
         return {**row, **_blank_metrics(), "saturated": "", "status": "invalid",
                 "reason": _one_line(exc)}
-    except (FloatingPointError, ArithmeticError) as exc:
+    except Exception as exc:  # diverged (FloatingPointError) or anything else: the study goes on
         return {**row, **_blank_metrics(), "saturated": "", "status": "failed",
                 "reason": _one_line(exc)}
     return {**row, **row_from_summary(result.summary()), "status": "ok", "reason": ""}

@@ -93,23 +93,3 @@ def test_scenario_heading_uses_fresh_odom_and_falls_back_to_open_loop():
     with pytest.raises(ValueError, match="heading_source must be one of"):
         ScenarioHeading(scen, "gps")
 
-
-def test_runner_and_its_summary_never_load_rclpy():
-    import subprocess
-    import sys
-
-    code = (
-        "import sys\n"
-        "from omni_vehicle.model import Vehicle\n"
-        "from omni_vehicle.scenario import Scenario\n"
-        "from omni_vehicle.study.cases import evaluate_batch\n"
-        "from omni_vehicle.study.runner import run_closed_loop\n"
-        "s = Scenario.from_dict({'segments': [{'duration_s': 0.2, 'twist': [0.1, 0, 0]}]})\n"
-        "r = run_closed_loop(Vehicle.default(), s).summary()\n"
-        "assert r['motors']['pod1_wheel']['samples'] > 10\n"
-        "print('rclpy' in sys.modules)\n"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=300)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "False"

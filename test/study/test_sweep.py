@@ -112,10 +112,14 @@ def test_sweep_is_bit_identical_serial_local_cluster_and_external_scheduler(tmp_
             stderr=subprocess.DEVNULL))
         client.wait_for_workers(2, timeout=60)
         address = client.scheduler.address
-        client.close()
         remote = run_sweep(study, tmp_path / "remote", scheduler=address, report=False)
         assert remote.workers == 2
         assert _csv(remote) == _csv(serial)
+        # the workers ran the closed loop and its summary without ever loading rclpy
+        loaded = client.run(lambda: ("omni_vehicle.study.runner" in sys.modules,
+                                     "rclpy" in sys.modules))
+        assert sorted(loaded.values()) == [(True, False), (True, False)]
+        client.close()
     finally:
         for p in reversed(procs):
             p.terminate()
@@ -167,3 +171,27 @@ def test_sweep_cli_runs_a_study_and_rejects_a_bad_one(tmp_path):
                          capture_output=True, text=True, timeout=120, cwd=REPO)
     assert out.returncode == 2
     assert out.stderr.count("\n") == 1 and "study.sizing: must be one of" in out.stderr
+
+
+def test_demand_sizing_lifts_every_motor_torque_and_power_limit_but_not_speed(tmp_path):
+    from omni_vehicle.model import Vehicle
+    from omni_vehicle.study.spec import DEMAND_LIMIT, vehicle_variant
+
+    study = load_study(_study(tmp_path, "  sizing: demand\n"))
+    v = Vehicle.from_dict(vehicle_variant(study.base_vehicle, {}, study.sizing))
+    base = Vehicle.from_dict(study.base_vehicle)
+    for pod, pod0 in zip(v.pods, base.pods, strict=True):
+        for motor, motor0 in ((pod.wheel_motor, pod0.wheel_motor),
+                              (pod.steer_motor, pod0.steer_motor)):
+            assert motor.torque_Nm == DEMAND_LIMIT and motor.power_W == DEMAND_LIMIT
+            assert motor.speed_radps == motor0.speed_radps
+
+
+def test_a_case_the_model_refuses_is_recorded_invalid_with_the_reason(tmp_path):
+    from omni_vehicle.study.cases import evaluate_case
+    from omni_vehicle.study.sweep import payload_of
+
+    study = load_study(_study(tmp_path, "  simulator: {contact_model: friction}\n"))
+    row = evaluate_case(payload_of(study), study.cases()[0])
+    assert row["status"] == "invalid" and "contact_model" in row["reason"]
+    assert row["case_id"] == 0 and row["scenario"] == "fig14"
