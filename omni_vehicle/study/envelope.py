@@ -79,6 +79,7 @@ def sensitivity(study, ok: list[dict]) -> dict[str, dict[str, float]]:
         entry = {}
         for col in SENSITIVITY_OUTPUTS:
             y = np.asarray([r[col] for r in ok], dtype=float)
+            y[~np.isfinite(y)] = np.nan  # a lifted wheel (margin -inf) has no magnitude
             means = [np.nanmean(y[levels == lv]) for lv in sorted(set(levels.tolist()))
                      if np.isfinite(y[levels == lv]).any()]
             if len(means) >= 2:
@@ -118,6 +119,7 @@ def envelope(study, rows: list[dict]) -> dict[str, Any]:
     low = [{"case_id": r["case_id"], "min_traction_margin": r["min_traction_margin"]}
            for r in ok if r["min_traction_margin"] < LOW_MARGIN]
     margins = [r["min_traction_margin"] for r in ok if math.isfinite(r["min_traction_margin"])]
+    lifted = [r["case_id"] for r in ok if r["min_traction_margin"] == -math.inf]
     sens = sensitivity(study, ok) if len(ok) >= 2 else {}
     ranking = {
         col: sorted(((p, e[col]) for p, e in sens.items() if col in e),
@@ -143,9 +145,16 @@ def envelope(study, rows: list[dict]) -> dict[str, Any]:
         "low_margin": low,
         "low_margin_threshold": LOW_MARGIN,
         "min_traction_margin": min(margins) if margins else None,
+        "lifted_wheel": lifted,
         "sensitivity": sens,
         "sensitivity_ranking": {c: [p for p, _ in r] for c, r in ranking.items()},
     }
+
+
+def _ids(items: list[dict], limit: int = 40) -> str:
+    ids = ", ".join(str(s["case_id"]) for s in items[:limit])
+    return ids + (f" ... ({len(items)} in all; sweep.json lists them)" if len(items) > limit
+                  else "")
 
 
 def _case_text(rows_by_id: dict, cid: int | None, study) -> str:
@@ -184,23 +193,34 @@ def envelope_markdown(study, env: dict, rows: list[dict]) -> str:
     lines += ["", "## Saturation, slip and traction margin", ""]
     sat = env["saturating"]
     lines.append(
-        f"Saturating cases: {len(sat)}"
+        f"Saturating cases ({len(sat)})"
         + (": " + "; ".join(f"{s['case_id']} ({s['saturated']})" for s in sat[:40]) if sat
-           else " (no motor reached its torque limit).")
-        + (" ..." if len(sat) > 40 else "")
+           else ": none (no motor reached its torque limit).")
+        + (f" ... ({len(sat)} in all; sweep.json lists them)" if len(sat) > 40 else "")
     )
+    if sat:
+        per_class = {
+            k: sum(1 for c in sat if any(j.endswith("_" + k) for j in c["saturated"].split()))
+            for k in MOTOR_CLASSES
+        }
+        lines.append("Cases with a saturated motor, by class: "
+                     + ", ".join(f"{k} {n}" for k, n in per_class.items()) + ".")
     lines.append(
         f"Predicted slip (margin < 0): {len(env['slipping'])} case(s)"
-        + (": " + ", ".join(str(s["case_id"]) for s in env["slipping"][:40])
-           if env["slipping"] else ".")
+        + (": " + _ids(env["slipping"]) if env["slipping"] else ".")
     )
     lines.append(
         f"Traction margin under {LOW_MARGIN:g}: {len(env['low_margin'])} case(s)"
-        + (": " + ", ".join(str(s["case_id"]) for s in env["low_margin"][:40])
-           if env["low_margin"] else ".")
-        + (f" Smallest margin over the envelope: {env['min_traction_margin']:.3f}."
+        + (": " + _ids(env["low_margin"]) + "." if env["low_margin"] else ".")
+        + (f" Smallest finite margin over the envelope: {env['min_traction_margin']:.3f}."
            if env["min_traction_margin"] is not None else "")
     )
+    if env["lifted_wheel"]:
+        lines.append(
+            f"A wheel with no normal load but ground force (utilisation infinite: the "
+            f"minimum-norm loads of Eq. 21 lift it) in {len(env['lifted_wheel'])} case(s): "
+            + ", ".join(str(c) for c in env["lifted_wheel"][:40]) + "."
+        )
     if env["invalid"] or env["failed"]:
         lines += ["", "## Cases that did not run", ""]
         for s in env["invalid"][:40]:
@@ -273,12 +293,18 @@ def write_figures(study, rows: list[dict], out: Path) -> dict[str, Path]:
                         v < m[ib, ia] if col == "min_traction_margin" else v > m[ib, ia])
                     if worse:
                         m[ib, ia] = v
-                im = ax.imshow(m, origin="lower", aspect="auto", cmap="viridis")
+                if col == "min_traction_margin":  # slip below 0; a lifted wheel is -inf
+                    im = ax.imshow(np.clip(m, -1.0, 1.0), origin="lower", aspect="auto",
+                                   cmap="RdYlGn", vmin=-1.0, vmax=1.0)
+                else:
+                    im = ax.imshow(m, origin="lower", aspect="auto", cmap="viridis")
                 ax.set_xticks(range(len(la)), la, rotation=30, fontsize=7)
                 ax.set_yticks(range(len(lb)), lb, fontsize=7)
                 ax.set_xlabel(pa)
                 ax.set_ylabel(pb)
-                ax.set_title(f"{col} (worst over the other factors)", fontsize=9)
+                ax.set_title(f"{col} (worst over the other factors"
+                             + (", clipped to [-1, 1])" if col == "min_traction_margin" else ")"),
+                             fontsize=9)
                 fig.colorbar(im, ax=ax)
             fig.tight_layout()
             name = f"heatmap_{a}_{b}_{_safe(pa)}__{_safe(pb)}.png"
@@ -288,12 +314,12 @@ def write_figures(study, rows: list[dict], out: Path) -> dict[str, Path]:
     fig, ax = plt.subplots(figsize=(8, 4))
     for s in scen:
         sel = [r for r in ok if r["scenario"] == s]
-        ax.plot([r["case_id"] for r in sel], [r["min_traction_margin"] for r in sel], "o",
-                label=s, alpha=0.7)
+        ax.plot([r["case_id"] for r in sel],
+                [max(r["min_traction_margin"], -1.0) for r in sel], "o", label=s, alpha=0.7)
     ax.axhline(LOW_MARGIN, color="orange", ls="--", label=f"margin {LOW_MARGIN:g}")
     ax.axhline(0.0, color="red", ls="-", label="slip")
     ax.set_xlabel("case_id")
-    ax.set_ylabel("min traction margin")
+    ax.set_ylabel("min traction margin (below -1 drawn at -1)")
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
