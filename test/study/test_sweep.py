@@ -195,3 +195,15 @@ def test_a_case_the_model_refuses_is_recorded_invalid_with_the_reason(tmp_path):
     row = evaluate_case(payload_of(study), study.cases()[0])
     assert row["status"] == "invalid" and "contact_model" in row["reason"]
     assert row["case_id"] == 0 and row["scenario"] == "fig14"
+
+
+def test_the_shipped_payload_studies_load_and_make_90_cases():
+    from harness import REPO
+
+    for name in ("study_payload.yaml", "study_payload_demand.yaml"):
+        study = load_study(REPO / "config" / name)
+        cases = study.cases()
+        assert len(cases) == 90
+        assert list(study.scenarios) == ["fig14", "study_scenario_hard"]
+        assert study.sizing == ("demand" if "demand" in name else "limits")
+        assert {c.values["payload_com_m[0]"] for c in cases} == {-0.6, -0.3, 0.0, 0.3, 0.6}
