@@ -88,15 +88,12 @@ def sensitivity(study, ok: list[dict]) -> dict[str, dict[str, float]]:
     return out
 
 
-def envelope(study, rows: list[dict]) -> dict[str, Any]:
-    """The ``sweep.json`` mapping (module docstring)."""
+def _ratings(study, ok: list[dict]) -> dict[str, Any]:
+    """Per motor class the largest of each rating over ``ok`` and the case that sets it."""
     from omni_vehicle.model import Vehicle
 
-    ok = [r for r in rows if r["status"] == "ok"]
     base = Vehicle.from_dict(study.base_vehicle)
-    limits = {
-        "wheel": base.pods[0].wheel_motor, "steer": base.pods[0].steer_motor,
-    }
+    limits = {"wheel": base.pods[0].wheel_motor, "steer": base.pods[0].steer_motor}
     ratings: dict[str, Any] = {}
     for kind in MOTOR_CLASSES:
         entry = {}
@@ -112,6 +109,14 @@ def envelope(study, rows: list[dict]) -> dict[str, Any]:
         entry["base_vehicle_limits"] = {
             "torque_Nm": lim.torque_Nm, "speed_radps": lim.speed_radps, "power_W": lim.power_W}
         ratings[kind] = entry
+    return ratings
+
+
+def envelope(study, rows: list[dict]) -> dict[str, Any]:
+    """The ``sweep.json`` mapping (module docstring)."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    ratings = _ratings(study, ok)
+    no_slip = [r for r in ok if r["min_traction_margin"] >= 0.0]
     saturating = [{"case_id": r["case_id"], "saturated": r["saturated"]}
                   for r in ok if r["saturated"]]
     slipping = [{"case_id": r["case_id"], "min_traction_margin": r["min_traction_margin"]}
@@ -140,6 +145,8 @@ def envelope(study, rows: list[dict]) -> dict[str, Any]:
         "failed": [{"case_id": r["case_id"], "reason": r["reason"]}
                    for r in rows if r["status"] == "failed"],
         "ratings": ratings,
+        "ratings_without_slip": _ratings(study, no_slip),
+        "cases_without_slip": len(no_slip),
         "saturating": saturating,
         "slipping": slipping,
         "low_margin": low,
@@ -177,10 +184,20 @@ def envelope_markdown(study, env: dict, rows: list[dict]) -> str:
            if env["sizing"] == "limits" else
            "(torque and power limits lifted: peaks are the demand).")
     )
-    lines += ["", "## Motor ratings that cover every case", "",
-              "| motor | rating | value | base vehicle limit | set by |", "|---|---|---|---|---|"]
+    lines += ["", "## Motor ratings that cover every case", ""]
+    lines += _ratings_table(env["ratings"], by_id, study)
+    lines += ["", f"## Motor ratings that cover the {env['cases_without_slip']} cases without "
+              "predicted slip (traction margin >= 0)", "",
+              "A case whose wheels slip cannot be driven as commanded: its torques are not a "
+              "demand to size for.", ""]
+    lines += _ratings_table(env["ratings_without_slip"], by_id, study)
+    return _rest_markdown(env, lines)
+
+
+def _ratings_table(ratings: dict, by_id: dict, study) -> list[str]:
+    lines = ["| motor | rating | value | base vehicle limit | set by |", "|---|---|---|---|---|"]
     for kind in MOTOR_CLASSES:
-        r = env["ratings"][kind]
+        r = ratings[kind]
         lim = r["base_vehicle_limits"]
         base = {"peak_torque_Nm": lim["torque_Nm"], "continuous_torque_Nm": lim["torque_Nm"],
                 "peak_speed_radps": lim["speed_radps"], "peak_power_W": lim["power_W"]}
@@ -190,6 +207,10 @@ def envelope_markdown(study, env: dict, rows: list[dict]) -> str:
                 f"| {kind} | {name} | {'n/a' if v is None else f'{v:.4g}'} | {base[name]:.4g} | "
                 f"{_case_text(by_id, r[name]['case_id'], study)} |"
             )
+    return lines
+
+
+def _rest_markdown(env: dict, lines: list[str]) -> str:
     lines += ["", "## Saturation, slip and traction margin", ""]
     sat = env["saturating"]
     lines.append(
