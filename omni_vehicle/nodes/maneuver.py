@@ -57,8 +57,6 @@ from omni_vehicle.ros.conversions import (
 )
 from omni_vehicle.scenario import Scenario, default_scenario_path, load_scenario
 
-__all__ = ["HEADING_SOURCES", "ManeuverNode", "main"]
-
 
 def _float_range(low: float, high: float) -> list[FloatingPointRange]:
     return [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
