@@ -48,12 +48,15 @@ def _study_file(d: Path, n_cases: int) -> Path:
 
 
 def _warm(_=None) -> bool:
-    """Load the compiled kernels in a worker (what its first case would otherwise pay)."""
-    from omni_vehicle.model import InverseKinematics, Simulator, Vehicle
+    """Imports and compiled kernels loaded in a worker (what its first case would otherwise
+    pay): a 0.1 s closed loop and its summary."""
+    from omni_vehicle.model import Vehicle
+    from omni_vehicle.scenario import Scenario
+    from omni_vehicle.study.cases import evaluate_batch  # noqa: F401 (the task's own imports)
+    from omni_vehicle.study.runner import run_closed_loop
 
-    v = Vehicle.default()
-    Simulator(v).step(1)
-    InverseKinematics(v)
+    short = Scenario.from_dict({"segments": [{"duration_s": 0.1, "twist": [0.1, 0.0, 0.0]}]})
+    run_closed_loop(Vehicle.default(), short).summary()
     return True
 
 
@@ -89,7 +92,7 @@ def bench_results(quick: bool = False) -> dict:
         cases_per_s_per_core_target=20.0,
     )
 
-    m = 6 if quick else 16
+    m = 8 if quick else 16
     with tempfile.TemporaryDirectory(prefix="omni_study_bench_") as tmp:
         tmp = Path(tmp)
         study = load_study(_study_file(tmp, m))
