@@ -40,6 +40,7 @@ SECTIONS: dict[str, tuple[str, str, dict, dict]] = {
     ),
     "latency": ("omni_vehicle.benchmarks.latency", "latency_results", {"n": 100}, {}),
     "system": ("omni_vehicle.benchmarks.system", "system_results", {"quick": True}, {}),
+    "friction": ("omni_vehicle.benchmarks.friction", "friction_results", {"quick": True}, {}),
     "study": ("omni_vehicle.benchmarks.study", "bench_results", {"quick": True}, {}),
 }
 

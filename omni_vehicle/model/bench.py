@@ -42,6 +42,9 @@ def ring_vehicle(n: int, radius_m: float = 1.2) -> Vehicle:
 
 
 def _driving_sim(vehicle: Vehicle, cls=Simulator, **kw):
+    # The paper's no-slip model: these pods fight on purpose, which would make them slide with
+    # the friction model (benchmarked side by side in ``omni-vehicle bench --only friction``).
+    kw.setdefault("contact_model", "no_slip")
     sim = cls(vehicle, dt_s=0.001, **kw)
     n = vehicle.n_pods
     # Inconsistent setpoints on purpose: the pods fight, so multipliers and limits are active.

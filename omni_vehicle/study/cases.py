@@ -9,7 +9,9 @@ Row columns (``results.csv``): ``case_id``, the varied values under their parame
 ``steer_``) the largest over the pods of ``peak_torque_Nm``, ``rms_torque_Nm``,
 ``peak_speed_radps``, ``peak_power_W``, ``energy_J`` (one motor's numbers: a rating covers the
 most loaded motor), ``min_traction_margin`` (1 - max utilisation; < 0 = slip predicted),
-``peak_internal_force_N``, ``max_tracking_error_m``, ``saturated`` (the joints that spent time
+``peak_internal_force_N``, ``max_tracking_error_m``, ``slip_distance_m`` and
+``time_sliding_s`` (the largest over the pods: how far a contact point slid and how long, with
+the friction contact model; 0 where nothing slid), ``saturated`` (the joints that spent time
 at their torque limit, space separated), ``status`` (``ok``, ``invalid``: the vehicle or the
 options break a rule of the model, ``failed``: the run diverged) and ``reason``.
 """
@@ -31,7 +33,8 @@ MOTOR_METRICS = (
 MOTOR_CLASSES = ("wheel", "steer")
 METRIC_COLUMNS = tuple(
     f"{kind}_{col}" for kind in MOTOR_CLASSES for col, _ in MOTOR_METRICS
-) + ("min_traction_margin", "peak_internal_force_N", "max_tracking_error_m")
+) + ("min_traction_margin", "peak_internal_force_N", "max_tracking_error_m",
+     "slip_distance_m", "time_sliding_s")
 STATUS_COLUMNS = ("saturated", "status", "reason")
 
 
@@ -75,6 +78,10 @@ def row_from_summary(summary: dict) -> dict[str, Any]:
     tk = summary.get("tracking") or {}
     if tk.get("max_position_error_m") is not None:
         row["max_tracking_error_m"] = tk["max_position_error_m"]
+    pods = (summary.get("slip") or {}).get("pods") or []
+    if pods:
+        row["slip_distance_m"] = max(p["slip_distance_m"] for p in pods)
+        row["time_sliding_s"] = max(p["time_sliding_s"] for p in pods)
     row["saturated"] = " ".join(
         name for name, m in motors.items() if (m.get("time_at_torque_limit_s") or 0.0) > 0.0
     )

@@ -116,11 +116,16 @@ def envelope(study, rows: list[dict]) -> dict[str, Any]:
     """The ``sweep.json`` mapping (module docstring)."""
     ok = [r for r in rows if r["status"] == "ok"]
     ratings = _ratings(study, ok)
-    no_slip = [r for r in ok if r["min_traction_margin"] >= 0.0]
+    def slips(r) -> bool:
+        # predicted by the multipliers (no-slip model) or a pod actually slid (friction model)
+        return r["min_traction_margin"] < 0.0 or (r.get("time_sliding_s") or 0.0) > 0.0
+
+    no_slip = [r for r in ok if not slips(r)]
     saturating = [{"case_id": r["case_id"], "saturated": r["saturated"]}
                   for r in ok if r["saturated"]]
-    slipping = [{"case_id": r["case_id"], "min_traction_margin": r["min_traction_margin"]}
-                for r in ok if r["min_traction_margin"] < 0.0]
+    slipping = [{"case_id": r["case_id"], "min_traction_margin": r["min_traction_margin"],
+                 "time_sliding_s": r.get("time_sliding_s")}
+                for r in ok if slips(r)]
     low = [{"case_id": r["case_id"], "min_traction_margin": r["min_traction_margin"]}
            for r in ok if r["min_traction_margin"] < LOW_MARGIN]
     margins = [r["min_traction_margin"] for r in ok if math.isfinite(r["min_traction_margin"])]

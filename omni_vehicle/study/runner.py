@@ -36,7 +36,7 @@ import numpy as np
 
 from omni_vehicle.control.heading import ScenarioHeading, scenario_command
 from omni_vehicle.control.limiter import effective_limits, limit_command
-from omni_vehicle.interfaces import TRACTION_FIELDS, joint_names
+from omni_vehicle.interfaces import TRACTION_ROW_FIELDS, joint_names
 
 #: Keys of the report summary that describe the run's sizing (what the runner reproduces; the
 #: others describe the bag: its path, topics and the nodes' diagnostics).
@@ -127,7 +127,7 @@ class ClosedLoopResult:
     tau_steer, tau_wheel : ndarray (K, N)
         Motor torques of the last step of each period, N m.
     traction : ndarray (K, N, F)
-        Plant traction table of each period (columns ``TRACTION_FIELDS``).
+        Plant traction table of each period (columns ``TRACTION_ROW_FIELDS``).
     traction_log_ns : ndarray (K,) int64
         Log time of each traction sample in the demo's bag, ns.
     cmd_ns : ndarray (M,) int64, cmd_twist : ndarray (M, 3)
@@ -191,7 +191,8 @@ class ClosedLoopResult:
         run.joint_states = JointSeries(sec(self.stamp_ns), tuple(names), position, velocity,
                                        effort)
         run.odom = OdomSeries(sec(self.stamp_ns), pose, self.u[:, 0:3].copy())
-        run.traction = TractionSeries(sec(self.traction_log_ns), self.traction)
+        run.traction = TractionSeries(sec(self.traction_log_ns), self.traction,
+                                      fields=TRACTION_ROW_FIELDS)
         return run
 
     def summary(self) -> dict[str, Any]:
@@ -283,7 +284,7 @@ def run_closed_loop(
     pose_a = np.empty((k_max, 3))
     ts_a = np.empty((k_max, n))
     tw_a = np.empty((k_max, n))
-    tr_a = np.empty((k_max, n, len(TRACTION_FIELDS)))
+    tr_a = np.empty((k_max, n, len(TRACTION_ROW_FIELDS)))
     cmd_a = np.empty((k_max, 3))
     lim_a = np.empty((k_max, 3))
     zeros = np.zeros(n)
@@ -308,7 +309,7 @@ def run_closed_loop(
         pose_a[k, 0], pose_a[k, 1], pose_a[k, 2] = pose[0], pose[1], yaw
         ts_a[k] = out.tau_steer_Nm
         tw_a[k] = out.tau_wheel_Nm
-        tr_a[k] = out.table(TRACTION_FIELDS)
+        tr_a[k] = out.table(TRACTION_ROW_FIELDS)
         # the maneuver's tick at t: odometry of t received first, then the command
         headings.on_odom(yaw, t_ns)
         if t_ns == t0_ns:
