@@ -20,6 +20,8 @@
     fast_sync_timeout_s: 0.05      # rtf 0: wait this long (wall) for a controller's answer
     max_catch_up_s: 1.0            # larger backlogs are dropped and reported as lost time
     thread_priority: 50            # plant process at real time: SCHED_FIFO priority (0 = never ask)
+    markers_rate_hz: 10.0          # markers (MarkerArray) in sim time, built only while subscribed
+    publish_tf: true               # /tf and /tf_static where tf2_msgs is installed
     # controller.* (PI gains: steer_kp_Nms_per_rad, steer_ki_Nm_per_rad, wheel_kp_Nms_per_rad,
     # wheel_ki_Nm_per_rad, anti_windup_per_s, steer_position_gain_per_s, limit_torque_mode)
     # default to omni_vehicle.model.ControllerConfig; set them here only to override.

@@ -97,6 +97,7 @@ from omni_vehicle.ros.conversions import (
 from omni_vehicle.ros.diagnostics import ThrottledWarnings, traction_statuses
 from omni_vehicle.ros.params import ConfigError, declare_config, load_node_vehicle, ros_param
 from omni_vehicle.ros.runner import run_node
+from omni_vehicle.ros.viz import VizPublisher
 
 _UTILIZATION = TRACTION_FIELDS.index("traction_utilization")
 
@@ -207,9 +208,22 @@ class PlantConfig:
         low=0,
         high=99,
     )
+    markers_rate_hz: float = ros_param(
+        10.0,
+        "Rate of the markers scene (MarkerArray) in sim time, built only while subscribed; at "
+        "most one per control period. High rates cost CPU at fast real-time factors.",
+        unit="Hz",
+        low=0.01,
+        high=1000.0,
+    )
+    publish_tf: bool = ros_param(
+        True,
+        "Publish /tf (odom -> base_link -> pod<i> -> wheel<i>) and /tf_static where tf2_msgs is "
+        "installed (a full ROS 2 install); without it nothing is published and an INFO says so.",
+    )
 
     def __post_init__(self):
-        for name in ("dt_s", "publish_rate_hz", "diagnostics_rate_hz"):
+        for name in ("dt_s", "publish_rate_hz", "diagnostics_rate_hz", "markers_rate_hz"):
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0.0:
                 raise ValueError(f"{name} must be > 0, got {value!r}")
@@ -420,6 +434,8 @@ class PlantNode(Node):
             self.get_logger().warning(f"publishing message objects: {exc}")
         self._traction_msg = None
         self._clock_msg = ClockMsg()
+        self._viz = VizPublisher(self, vehicle, self._period_ns, cfg.markers_rate_hz,
+                                 cfg.publish_tf, cfg.odom_frame_id, cfg.base_frame_id)
 
         if cfg.control_mode == "torque":
             self.create_subscription(JointState, "pod_torques", self._on_torques, 10)
@@ -643,6 +659,7 @@ class PlantNode(Node):
         self._braking = False
         self._out = None
         self._worst = None
+        self._viz.reset()
         if self._config.lockstep and self._periods > 0:
             self._released = False
             self._pending = None
@@ -817,6 +834,7 @@ class PlantNode(Node):
             else:
                 worse = ~(table[:, _UTILIZATION] <= self._worst[:, _UTILIZATION])
                 self._worst[worse] = table[worse]
+        self._viz.update(self._t_ns, stamp, state, out)
         if self._clock_pub is not None:
             self._clock_msg.clock = stamp
             self._clock_pub.publish(self._clock_msg)
