@@ -8,7 +8,7 @@ PACKAGE = "omni_vehicle"
 
 # Executables that `ros2 run omni_vehicle <name>` finds in lib/omni_vehicle (setup.cfg puts
 # console scripts there), plus the umbrella CLI for users without ros2cli.
-NODES = ["kinematics", "plant", "recorder", "replay", "maneuver", "vehicle"]
+NODES = ["kinematics", "plant", "recorder", "replay", "maneuver", "vehicle", "foxglove"]
 CONSOLE_SCRIPTS = [f"{name} = {PACKAGE}.cli:{name}_main" for name in NODES]
 CONSOLE_SCRIPTS.append(f"omni-vehicle = {PACKAGE}.cli:main")
 
@@ -19,7 +19,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
+        (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml") + glob("config/*.json"))),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -21,12 +21,14 @@ NODES = {
     "replay": ("omni_vehicle.nodes.replay", "play a recorded bag back"),
     "maneuver": ("omni_vehicle.nodes.maneuver", "publish a scripted cmd_vel scenario"),
     "vehicle": ("omni_vehicle.nodes.vehicle", "plant + kinematics in one process (fast runs)"),
+    "foxglove": ("omni_vehicle.nodes.foxglove", "Foxglove WebSocket bridge (live 3D view, plots)"),
 }
 TOOLS = {
     "demo": ("omni_vehicle.demo", "the paper's manoeuvre end to end: bag + report"),
     "report": ("omni_vehicle.report.cli", "figures and actuator-sizing summary from a bag"),
     "bag": ("omni_vehicle.bag.cli", "bag info | bag recover"),
     "bench": ("omni_vehicle.bench", "the benchmark suite (numbers for the README)"),
+    "urdf": ("omni_vehicle.viz.cli", "write the vehicle's URDF (robot_description)"),
 }
 
 
@@ -76,6 +78,7 @@ recorder_main = _node_entry("recorder")
 replay_main = _node_entry("replay")
 maneuver_main = _node_entry("maneuver")
 vehicle_main = _node_entry("vehicle")
+foxglove_main = _node_entry("foxglove")
 
 if __name__ == "__main__":
     sys.exit(main())
