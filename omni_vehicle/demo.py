@@ -21,7 +21,7 @@ from pathlib import Path
 from omni_vehicle.interfaces import SUITE_TOPICS
 
 #: Topics the demo records: the whole suite (what the report reads, and the commands).
-RECORDED_TOPICS = list(SUITE_TOPICS)
+RECORDED_TOPICS = list(SUITE_TOPICS) + ["markers"]  # markers: a demo bag replays in 3D
 
 
 @dataclass
@@ -48,6 +48,10 @@ def _parser() -> argparse.ArgumentParser:
         "--duration-s", type=float, default=0.0,
         help="stop the scenario after this many seconds (0: the whole scenario)",
     )
+    p.add_argument("--foxglove", action="store_true",
+                   help="run the Foxglove bridge beside it (ws://127.0.0.1:8765; with --real-time "
+                   "to watch it live)")
+    p.add_argument("--foxglove-port", type=int, default=8765, help="port of --foxglove")
     p.add_argument("--no-report", action="store_true", help="write the bag only")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
@@ -144,6 +148,7 @@ def run_demo(
     ros_args: list[str] | None = None,
     timeout_factor: float = 20.0,
     executor_kind: str = "events",
+    foxglove_port: int | None = None,
 ) -> DemoResult:
     """Run the node suite on ``scenario`` in one executor; write a bag and the report.
 
@@ -163,6 +168,8 @@ def run_demo(
         Extra ROS arguments (``--ros-args ...``) for every node.
     timeout_factor : float
         Wall-time budget as a multiple of the scenario length (a stuck graph fails, never hangs).
+    foxglove_port : int, optional
+        Also run the Foxglove bridge on this port (0 = any free port), on a thread of its own.
 
     Returns
     -------
@@ -204,6 +211,7 @@ def run_demo(
                       timeout_s=0.05)
 
     rec_thread = threading.Thread(target=spin_recorder, name="demo-recorder", daemon=True)
+    fox_thread = None
     nodes = []
     t0 = time.monotonic()
     try:
@@ -227,6 +235,21 @@ def run_demo(
         ))
         nodes.append(recorder)
         rec_ex.add_node(recorder)
+        if foxglove_port is not None:
+            from omni_vehicle.nodes.foxglove import FoxgloveBridge
+
+            bridge = FoxgloveBridge(context=ctx, parameter_overrides=params(
+                use_sim_time=True, port=foxglove_port))
+            nodes.append(bridge)
+            fox_ex = SingleThreadedExecutor(context=ctx)
+            fox_ex.add_node(bridge)
+
+            def spin_bridge() -> None:
+                while not stop_recording.is_set() and ctx.ok():
+                    fox_ex.spin_once(timeout_sec=0.05)
+
+            fox_thread = threading.Thread(target=spin_bridge, name="demo-foxglove", daemon=True)
+            fox_thread.start()
         rec_thread.start()
         for node in (kinematics, maneuver):
             ex.add_node(node)
@@ -256,6 +279,10 @@ def run_demo(
             _drain(rec_ex, recorder)
             stop_recording.set()
             rec_thread.join(timeout=10.0)
+        stop_recording.set()
+        if fox_thread is not None:
+            fox_thread.join(timeout=10.0)
+            fox_ex.remove_node(bridge)
         for node in nodes:
             node.destroy_node()  # the recorder closes its bag here
         ex.shutdown(timeout_sec=1.0)
@@ -296,6 +323,7 @@ def main(argv: list[str] | None = None) -> int:
     result = run_demo(
         out, scenario, real_time=opts.real_time, report=not opts.no_report,
         progress=not opts.no_progress and sys.stderr.isatty(), ros_args=ros_args,
+        foxglove_port=opts.foxglove_port if opts.foxglove else None,
     )
     print(f"  simulated {result.sim_time_s:.1f} s in {result.wall_time_s:.1f} s of wall time "
           f"({result.sim_time_s / max(result.wall_time_s, 1e-9):.1f}x real time)")
