@@ -204,3 +204,28 @@ def test_commanded_path_is_bounded_and_batches_agree():
     np.testing.assert_allclose(one.points()[-1], batched.points()[-1], atol=1e-12)
     with pytest.raises(ValueError, match="max_points"):
         CommandedPath(max_points=1)
+
+
+def test_shipped_foxglove_layout_uses_the_bridge_topics_and_traction_columns():
+    import json
+    import re
+
+    from harness import REPO
+
+    from omni_vehicle.interfaces import TRACTION_FIELDS
+    from omni_vehicle.nodes.foxglove import DEFAULT_TOPICS
+
+    layout = json.loads((REPO / "config" / "foxglove_layout.json").read_text())
+    panels = layout["configById"]
+    kinds = {key.split("!")[0] for key in panels}
+    assert {"3D", "Plot", "DiagnosticSummary"} <= kinds
+    topics = {"/" + t.lstrip("/") for t in DEFAULT_TOPICS} | {"/tf", "/scene"}
+    assert set(panels["3D!omni"]["topics"]) <= topics
+    f = len(TRACTION_FIELDS)
+    util = TRACTION_FIELDS.index("traction_utilization")
+    paths = [p["value"] for p in panels["Plot!traction"]["paths"]]
+    assert paths == [f"/traction.data[{i * f + util}]" for i in range(4)]
+    for key in ("Plot!wheeltorque", "Plot!steertorque"):
+        for p in panels[key]["paths"]:
+            assert re.match(r"/joint_states\.effort\[\d\]$", p["value"])
+    assert joint_names(4)[1] == panels["Plot!wheeltorque"]["paths"][0]["label"]
