@@ -38,6 +38,9 @@ SECTIONS: dict[str, tuple[str, str, dict, dict]] = {
     ),
     "latency": ("omni_vehicle.benchmarks.latency", "latency_results", {"n": 100}, {}),
     "system": ("omni_vehicle.benchmarks.system", "system_results", {"quick": True}, {}),
+    "foxglove": (
+        "omni_vehicle.benchmarks.foxglove", "bench_results", {"window_s": 5.0}, {"window_s": 10.0},
+    ),
 }
 
 

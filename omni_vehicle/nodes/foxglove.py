@@ -32,6 +32,7 @@ import dataclasses
 import json
 import math
 import threading
+import time
 
 import numpy as np
 from rclpy.node import Node
@@ -220,7 +221,9 @@ class FoxgloveBridge(Node):
         self._joint_index = None
         self._pose = None
         self._joints = None  # (beta, phi)
+        self._joints_raw = None  # latest joint_states bytes not decoded yet
         self._traction = None
+        self._traction_raw = None
         self._path = CommandedPath()
 
         self._fox_context = foxglove.Context()
@@ -313,18 +316,20 @@ class FoxgloveBridge(Node):
     # ------------------------------------------------------------------------------ ROS side
     def _forwarder(self, topic: str, channel):
         keep = topic in ("odom", "joint_states", "traction", "cmd_vel")
+        # The node clock costs microseconds a call; off sim time it is the system clock.
+        sim_time = self.get_parameter("use_sim_time").value
+        clock = self.get_clock()
 
         def forward(data: bytes) -> None:
             if channel is not None and channel.has_sinks():
-                channel.log(bytes(data), log_time=self.get_clock().now().nanoseconds)
+                now = clock.now().nanoseconds if sim_time else time.time_ns()
+                channel.log(bytes(data), log_time=now)
             if keep:
                 self._keep(topic, data)
 
         return forward
 
     def _keep(self, topic: str, data: bytes) -> None:
-        from rclpy.serialization import deserialize_message
-
         try:
             if topic == "odom":
                 self._pose = odometry_pose_from_cdr(data)
@@ -334,19 +339,41 @@ class FoxgloveBridge(Node):
                     self._path.add(self.get_clock().now().nanoseconds * 1e-9,
                                    twist_from_cdr(data), self._pose)
             elif topic == "joint_states":
-                from sensor_msgs.msg import JointState
-
-                msg = deserialize_message(bytes(data), JointState)
-                self._joints = self._read_joints(msg)
+                self._joints_raw = data  # decoded only when frames or the scene are built
             elif topic == "traction":
-                from std_msgs.msg import Float64MultiArray
-
-                from omni_vehicle.ros.conversions import traction_from_msg
-
-                self._traction = traction_from_msg(deserialize_message(bytes(data),
-                                                                       Float64MultiArray))
+                self._traction_raw = data
         except (MessageError, ValueError, TypeError) as exc:
             self._warnings.warn(topic, f"{topic} not drawn: {exc}")
+
+    def _latest_joints(self):
+        """(beta, phi) of the latest joint_states, decoded once per message; None if none."""
+        data = self._joints_raw
+        if data is not None:
+            from rclpy.serialization import deserialize_message
+            from sensor_msgs.msg import JointState
+
+            self._joints_raw = None
+            try:
+                self._joints = self._read_joints(deserialize_message(bytes(data), JointState))
+            except (MessageError, ValueError, TypeError) as exc:
+                self._warnings.warn("joint_states", f"joint_states not drawn: {exc}")
+        return self._joints
+
+    def _latest_traction(self):
+        data = self._traction_raw
+        if data is not None:
+            from rclpy.serialization import deserialize_message
+            from std_msgs.msg import Float64MultiArray
+
+            from omni_vehicle.ros.conversions import traction_from_msg
+
+            self._traction_raw = None
+            try:
+                self._traction = traction_from_msg(deserialize_message(bytes(data),
+                                                                       Float64MultiArray))
+            except (MessageError, ValueError, TypeError) as exc:
+                self._warnings.warn("traction", f"traction not drawn: {exc}")
+        return self._traction
 
     def _read_joints(self, msg):
         n = self._vehicle.n_pods
@@ -361,12 +388,15 @@ class FoxgloveBridge(Node):
         return pos[0::2], pos[1::2]
 
     def _publish_tf(self) -> None:
-        if self._pose is None or self._joints is None or not self._tf_channel.has_sinks():
+        if self._pose is None or not self._tf_channel.has_sinks():
+            return
+        joints = self._latest_joints()
+        if joints is None:
             return
         from foxglove.messages import FrameTransform, FrameTransforms, Quaternion, Vector3
 
         tfs = self._static + vehicle_transforms(
-            self._vehicle, self._pose, *self._joints, odom_frame=self._config.odom_frame_id,
+            self._vehicle, self._pose, *joints, odom_frame=self._config.odom_frame_id,
             base_frame=self._config.base_frame_id)
         self._tf_channel.log(FrameTransforms(transforms=[
             FrameTransform(parent_frame_id=t.parent, child_frame_id=t.child,
@@ -378,17 +408,20 @@ class FoxgloveBridge(Node):
         ]))
 
     def _on_scene_timer(self) -> None:
-        if self._pose is None or self._joints is None or not self._scene_channel.has_sinks():
+        if self._pose is None or not self._scene_channel.has_sinks():
+            return
+        joints = self._latest_joints()
+        if joints is None:
             return
         n = self._vehicle.n_pods
-        table = self._traction
+        table = self._latest_traction()
         if table is None or table.shape[0] != n:
             table = np.zeros((n, len(TRACTION_FIELDS)))
         sliding = None
         if "sliding" in TRACTION_FIELDS:
             sliding = table[:, TRACTION_FIELDS.index("sliding")] > 0.5
         markers = scene_markers(
-            self._vehicle, self._pose, self._joints[0], table[:, _ROLL], table[:, _LAT],
+            self._vehicle, self._pose, joints[0], table[:, _ROLL], table[:, _LAT],
             table[:, _UTIL], sliding=sliding,
             path_xy=self._path.points(self.get_clock().now().nanoseconds * 1e-9))
         self._scene_channel.log(scene_update(markers, self._config.odom_frame_id))
@@ -433,8 +466,6 @@ class FoxgloveBridge(Node):
             self._reject("out_of_limits", f"cmd_vel {twist.tolist()} needs wheel speeds up to "
                          f"{speeds.max():.2f} rad/s, above the motor limit {limits.min():g}")
             return
-        import time
-
         now = time.monotonic()
         with self._lock:
             if now - self._last_teleop_s < 1.0 / self._config.teleop_max_rate_hz:

@@ -1,0 +1,190 @@
+"""Benchmark of the Foxglove bridge: its CPU at real time, and the plant's overruns beside it.
+
+One real-time plant process (dt 1 ms, 100 Hz) driven by a kinematics process runs through three
+windows of equal length, side by side in one run: without the bridge, with a bridge process and
+one WebSocket client subscribed to every channel it advertises (all bridged topics, ``/tf``,
+``/scene``), and without it again. Per window: the plant's step overruns (from its
+``/diagnostics`` counter), the plant's CPU share, and in the bridge window the bridge's CPU share
+(``/proc/<pid>/stat``) and the frames and bytes the client received. Target (issue 15): the bridge
+<= 10 % of one core, and no more plant overruns than without it.
+
+Run ``omni-vehicle bench --only foxglove``; :func:`bench_results` returns the numbers, with the
+host-speed reference ``host_speed_model_step_us`` (one ``Simulator.step()``, measured here).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import struct
+import subprocess
+import sys
+import threading
+import time
+
+from omni_vehicle.benchmarks.plant import REPO, _cpu_seconds, _model_step_us, _ros_env
+
+BRIDGE_CPU_TARGET_PCT = 10.0
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class _Client:
+    """A Foxglove WebSocket client subscribing to every advertised channel; counts frames."""
+
+    def __init__(self, port: int, deadline_s: float = 20.0):
+        from websockets.sync.client import connect
+
+        end = time.monotonic() + deadline_s
+        while True:
+            try:
+                self.ws = connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"],
+                                  open_timeout=5, max_size=None)
+                break
+            except OSError:
+                if time.monotonic() > end:
+                    raise
+                time.sleep(0.2)  # the bridge process is still starting (not a test)
+        self.frames = 0
+        self.bytes = 0
+        self._next_sub = 1
+        self._thread = threading.Thread(target=self._read, daemon=True)
+        self._thread.start()
+
+    def _read(self):
+        try:
+            for message in self.ws:
+                if isinstance(message, str):
+                    op = json.loads(message)
+                    if op.get("op") == "advertise":
+                        subs = []
+                        for ch in op["channels"]:
+                            subs.append({"id": self._next_sub, "channelId": ch["id"]})
+                            self._next_sub += 1
+                        self.ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
+                elif message[0] == 0x01:
+                    struct.unpack_from("<IQ", message, 1)
+                    self.frames += 1
+                    self.bytes += len(message)
+        except Exception:  # noqa: BLE001 - closed at the end of the window
+            return
+
+    def close(self):
+        self.ws.close()
+        self._thread.join(timeout=5)
+
+
+def bench_results(window_s: float = 10.0, warmup_s: float = 4.0) -> dict:
+    """Plant overruns without / with / without the bridge, and the bridge's CPU share."""
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import Twist
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+
+    from omni_vehicle.interfaces import VEHICLE_STATUS_NAME
+
+    env = _ros_env()
+    os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
+    ns = f"/bench_fox_{os.getpid()}"
+    cli = [sys.executable, "-m", "omni_vehicle.cli"]
+
+    def start(*args: str) -> subprocess.Popen:
+        return subprocess.Popen(cli + list(args), env=env, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL, cwd=REPO)
+
+    results: dict = {"window_s": window_s, "load_average_1min": os.getloadavg()[0]}
+    results["host_speed_model_step_us"] = _model_step_us()
+    plant = start("plant", "--ros-args", "-r", f"__ns:={ns}", "-p", "real_time_factor:=1.0")
+    kinematics = start("kinematics", "--ros-args", "-r", f"__ns:={ns}",
+                       "-p", "cmd_vel_timeout_s:=0.0")
+    bridge = None
+    ctx = Context()
+    rclpy.init(context=ctx)
+    executor = SingleThreadedExecutor(context=ctx)
+    node = rclpy.create_node("bench_fox_driver", namespace=ns, context=ctx)
+    overruns = {"value": None}
+
+    def on_diag(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name == VEHICLE_STATUS_NAME:
+                for kv in status.values:
+                    if kv.key == "step_overruns":
+                        overruns["value"] = int(kv.value)
+
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+    cmd_pub = node.create_publisher(Twist, "cmd_vel", 10)
+    executor.add_node(node)
+    command = Twist()
+    command.linear.x = 0.2
+    command.angular.z = 0.1
+
+    def spin(seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            cmd_pub.publish(command)
+            executor.spin_once(timeout_sec=0.05)
+
+    def window(label: str, extra_pid: int | None = None) -> None:
+        o0 = overruns["value"]
+        t0, c0 = time.monotonic(), _cpu_seconds(plant.pid)
+        e0 = _cpu_seconds(extra_pid) if extra_pid else 0.0
+        spin(window_s)
+        t1, c1 = time.monotonic(), _cpu_seconds(plant.pid)
+        results[f"{label}_plant_overruns"] = (overruns["value"] or 0) - (o0 or 0)
+        results[f"{label}_plant_cpu_pct"] = round(100.0 * (c1 - c0) / (t1 - t0), 2)
+        if extra_pid:
+            results[f"{label}_bridge_cpu_pct"] = round(
+                100.0 * (_cpu_seconds(extra_pid) - e0) / (t1 - t0), 2)
+
+    client = None
+    try:
+        end = time.monotonic() + 60.0  # process start-up: imports, compiled kernels, discovery
+        while overruns["value"] is None and time.monotonic() < end:
+            spin(0.2)
+        if overruns["value"] is None:
+            raise RuntimeError("the plant's /diagnostics did not arrive within 60 s")
+        spin(warmup_s)
+        window("without_bridge")
+        port = _free_port()
+        bridge = start("foxglove", "--ros-args", "-r", f"__ns:={ns}", "-p", f"port:={port}")
+        client = _Client(port)
+        spin(warmup_s)
+        f0, b0 = client.frames, client.bytes
+        window("with_bridge", bridge.pid)
+        results["with_bridge_client_frames_per_s"] = round((client.frames - f0) / window_s, 1)
+        results["with_bridge_client_kB_per_s"] = round((client.bytes - b0) / window_s / 1e3, 1)
+        client.close()
+        client = None
+        bridge.send_signal(2)
+        bridge.wait(timeout=10)
+        bridge = None
+        spin(1.0)
+        window("without_bridge_again")
+    finally:
+        if client is not None:
+            client.close()
+        for proc in (bridge, kinematics, plant):
+            if proc is not None and proc.poll() is None:
+                proc.send_signal(2)
+        for proc in (bridge, kinematics, plant):
+            if proc is None:
+                continue
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+        executor.shutdown(timeout_sec=1.0)
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    results["bridge_cpu_target_pct"] = BRIDGE_CPU_TARGET_PCT
+    return results
+
+
+if __name__ == "__main__":
+    print(json.dumps(bench_results(), indent=2))
