@@ -9,7 +9,8 @@ the Foxglove app connects to ``ws://localhost:8765`` without a ROS install. It b
   (:func:`omni_vehicle.bag.schema.schema_text`); a ROS message is forwarded only while a client
   subscribes to its channel;
 - ``/tf`` as ``foxglove.FrameTransforms``: odom -> base_link -> pod<i> -> wheel<i> (and
-  base_link -> chassis), from ``odom`` and ``joint_states``, the frames of the URDF;
+  base_link -> chassis), from the latest ``odom`` and ``joint_states`` at ``tf_rate_hz``, the
+  frames of the URDF;
 - ``/scene`` as ``foxglove.SceneUpdate``: the marker scene of :mod:`omni_vehicle.viz.scene` from
   ``odom``, ``joint_states``, ``traction`` and ``cmd_vel`` at ``scene_rate_hz``.
 
@@ -100,6 +101,14 @@ class FoxgloveConfig:
         low=0.1,
         high=100.0,
     )
+    tf_rate_hz: float = ros_param(
+        30.0,
+        "Rate of the /tf FrameTransforms (wall time), from the latest odom and joint_states, "
+        "built only while a client subscribes; Foxglove interpolates between them.",
+        unit="Hz",
+        low=0.1,
+        high=1000.0,
+    )
     vehicle_file: str = ros_param(
         "",
         "Vehicle YAML drawn in the scene and frames; '' = the shipped navy_vehicle.yaml. Must "
@@ -111,7 +120,7 @@ class FoxgloveConfig:
     def __post_init__(self):
         if not self.host:
             raise ValueError("host must be an address to bind, got ''")
-        for name in ("teleop_max_rate_hz", "scene_rate_hz"):
+        for name in ("teleop_max_rate_hz", "scene_rate_hz", "tf_rate_hz"):
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0.0:
                 raise ValueError(f"{name} must be > 0, got {value!r}")
@@ -282,6 +291,7 @@ class FoxgloveBridge(Node):
             raise ConfigError(f"cannot start the WebSocket server on {cfg.host}:{cfg.port}: "
                               f"{exc} (is the port in use? set port)") from None
         self.create_timer(1.0 / cfg.scene_rate_hz, self._on_scene_timer)
+        self.create_timer(1.0 / cfg.tf_rate_hz, self._publish_tf)
         self.get_logger().info(
             f"Foxglove WebSocket server on ws://{cfg.host}:{self._server.port} "
             f"({len(self._channels)} topics, /tf, /scene; teleop "
@@ -333,7 +343,6 @@ class FoxgloveBridge(Node):
         try:
             if topic == "odom":
                 self._pose = odometry_pose_from_cdr(data)
-                self._publish_tf()
             elif topic == "cmd_vel":
                 if self._pose is not None:
                     self._path.add(self.get_clock().now().nanoseconds * 1e-9,
