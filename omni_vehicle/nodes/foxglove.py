@@ -237,8 +237,6 @@ class FoxgloveBridge(Node):
 
         self._fox_context = foxglove.Context()
         self._channels = {}
-        from rclpy.serialization import deserialize_message  # noqa: F401 - fail early
-
         from omni_vehicle.nodes.recorder import import_message_type
 
         for topic, msgtype in topics.items():

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 from builtin_interfaces.msg import Duration
-from geometry_msgs.msg import Point, TransformStamped
+from geometry_msgs.msg import Point, TransformStamped, Twist
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import ColorRGBA, String
 from visualization_msgs.msg import Marker as MarkerMsg
@@ -157,7 +157,7 @@ class VizPublisher:
         self._t_ns = 0
         self._pose = None
         self.markers_published = 0
-        node.create_subscription(_twist_type(), "cmd_vel", self._on_cmd_vel, 10, raw=True)
+        node.create_subscription(Twist, "cmd_vel", self._on_cmd_vel, 10, raw=True)
 
     @property
     def tf_published(self) -> bool:
@@ -193,9 +193,3 @@ class VizPublisher:
         markers = scene_from_output(self._vehicle, state, out, self.path.points(t_ns * 1e-9))
         self._markers_pub.publish(marker_array(markers, stamp, self._odom))
         self.markers_published += 1
-
-
-def _twist_type():
-    from geometry_msgs.msg import Twist
-
-    return Twist
