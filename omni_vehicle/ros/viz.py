@@ -150,8 +150,8 @@ class VizPublisher:
             self._static_pub = static_pub
         elif publish_tf:
             node.get_logger().info(
-                "publish_tf: tf2_msgs is not installed (it has no PyPI wheel): /tf is not "
-                "published; the Foxglove bridge sends the same transforms"
+                "publish_tf: tf2_msgs is not installed (no PyPI wheel; tools/tf2_msgs/build.sh "
+                "builds it): /tf is not published; the Foxglove bridge sends the same transforms"
             )
         self.path = CommandedPath()
         self._t_ns = 0
