@@ -6,8 +6,8 @@ the Foxglove app connects to ``ws://localhost:8765`` without a ROS install. It b
 
 - every topic in ``topics`` (default: the suite's, plus ``markers`` and ``robot_description``)
   as raw CDR with its ``ros2msg`` schema, the text our bags store
-  (:func:`omni_vehicle.bag.schema.schema_text`); a ROS message is forwarded only while a client
-  subscribes to its channel;
+  (:func:`omni_vehicle.bag.schema.schema_text`); the ROS topic is subscribed only while a client
+  subscribes to its channel (checked every 0.2 s), so an unwatched bridge costs the plant nothing;
 - ``/tf`` as ``foxglove.FrameTransforms``: odom -> base_link -> pod<i> -> wheel<i> (and
   base_link -> chassis), from the latest ``odom`` and ``joint_states`` at ``tf_rate_hz``, the
   frames of the URDF;
@@ -66,6 +66,13 @@ assert set(SUITE_TOPICS) <= set(DEFAULT_TOPICS)
 
 TELEOP_TOPIC = "cmd_vel"
 TELEOP_SCHEMAS = ("geometry_msgs/msg/Twist", "geometry_msgs/Twist")
+#: What the frames and the scene are drawn from (subscribed while /tf or /scene is).
+_DRAWN_FROM = {
+    "odom": "nav_msgs/msg/Odometry",
+    "joint_states": "sensor_msgs/msg/JointState",
+    "traction": "std_msgs/msg/Float64MultiArray",
+    "cmd_vel": "geometry_msgs/msg/Twist",
+}
 _UTIL = TRACTION_FIELDS.index("traction_utilization")
 _ROLL = TRACTION_FIELDS.index("lambda_roll_N")
 _LAT = TRACTION_FIELDS.index("lambda_lat_N")
@@ -239,6 +246,11 @@ class FoxgloveBridge(Node):
         self._channels = {}
         from omni_vehicle.nodes.recorder import import_message_type
 
+        # ROS subscriptions exist only while something needs them (see _reconcile): a bridge
+        # nobody watches must not make the plant build odom, traction or markers.
+        self._sources: dict[str, tuple] = {}  # topic -> (class, qos)
+        self._ros_subs: dict[str, object] = {}
+        self._by_name: dict[str, str] = {}  # resolved channel topic -> topic
         for topic, msgtype in topics.items():
             cls = import_message_type(msgtype)
             if cls is None:
@@ -247,20 +259,17 @@ class FoxgloveBridge(Node):
             name = self.resolve_topic_name(topic)
             schema = foxglove.Schema(name=canonical_type_name(msgtype), encoding="ros2msg",
                                      data=schema_text(msgtype).encode())
-            channel = foxglove.Channel(name, schema=schema, message_encoding="cdr",
-                                       context=self._fox_context)
-            self._channels[topic] = channel
+            self._channels[topic] = foxglove.Channel(name, schema=schema, message_encoding="cdr",
+                                                     context=self._fox_context)
+            self._by_name[name] = topic
             qos = LATCHED_QOS if topic == "robot_description" else QoSProfile(depth=10)
-            self.create_subscription(cls, topic, self._forwarder(topic, channel), qos, raw=True)
+            self._sources[topic] = (cls, qos)
         self._tf_channel = FrameTransformsChannel("/tf", context=self._fox_context)
         self._scene_channel = SceneUpdateChannel("/scene", context=self._fox_context)
         self._static = static_transforms(self._vehicle, cfg.base_frame_id)
-        for topic, cls_name in (("odom", "nav_msgs/msg/Odometry"),
-                                ("joint_states", "sensor_msgs/msg/JointState"),
-                                ("traction", "std_msgs/msg/Float64MultiArray")):
-            if topic not in self._channels:  # still needed for the frames and the scene
-                self.create_subscription(import_message_type(cls_name), topic,
-                                         self._forwarder(topic, None), 10, raw=True)
+        for topic, cls_name in _DRAWN_FROM.items():
+            if topic not in self._sources:  # still needed for the frames and the scene
+                self._sources[topic] = (import_message_type(cls_name), QoSProfile(depth=10))
 
         self._teleop_pub = None
         capabilities = []
@@ -289,6 +298,7 @@ class FoxgloveBridge(Node):
             raise ConfigError(f"cannot start the WebSocket server on {cfg.host}:{cfg.port}: "
                               f"{exc} (is the port in use? set port)") from None
         self.create_timer(1.0 / cfg.scene_rate_hz, self._on_scene_timer)
+        self.create_timer(0.2, self._reconcile)
         self.create_timer(1.0 / cfg.tf_rate_hz, self._publish_tf)
         self.get_logger().info(
             f"Foxglove WebSocket server on ws://{cfg.host}:{self._server.port} "
@@ -321,7 +331,32 @@ class FoxgloveBridge(Node):
             self._server = None
         return super().destroy_node()
 
+    @property
+    def ros_subscriptions(self) -> set[str]:
+        """Topics the bridge subscribes to in ROS right now."""
+        return set(self._ros_subs)
+
     # ------------------------------------------------------------------------------ ROS side
+    def _needed(self) -> set[str]:
+        with self._lock:
+            wanted = {t for t, n in self._subscribed.items() if n > 0}
+        needed = {self._by_name[t] for t in wanted if t in self._by_name}
+        if self._tf_channel.has_sinks() or self._scene_channel.has_sinks():
+            needed |= {"odom", "joint_states"}
+        if self._scene_channel.has_sinks():
+            needed |= {"traction", "cmd_vel"}
+        return needed & set(self._sources)
+
+    def _reconcile(self) -> None:
+        """Subscribe the topics a client (or the frames and scene) needs; drop the others."""
+        needed = self._needed()
+        for topic in needed - set(self._ros_subs):
+            cls, qos = self._sources[topic]
+            self._ros_subs[topic] = self.create_subscription(
+                cls, topic, self._forwarder(topic, self._channels.get(topic)), qos, raw=True)
+        for topic in set(self._ros_subs) - needed:
+            self.destroy_subscription(self._ros_subs.pop(topic))
+
     def _forwarder(self, topic: str, channel):
         keep = topic in ("odom", "joint_states", "traction", "cmd_vel")
         # The node clock costs microseconds a call; off sim time it is the system clock.

@@ -227,3 +227,22 @@ def test_host_check_and_json_twist():
     with pytest.raises(MessageError, match="JSON"):
         twist_from_json(b"[1, 2]")
     assert math.isfinite(tw[0])
+
+
+def test_ros_topics_are_subscribed_only_while_a_client_needs_them(ros_context, executor):
+    plant, _, bridge = _nodes(ros_context, executor)
+    client = Client(bridge.port)
+    try:
+        spin_until(executor, lambda: "markers" in client.channels(), 10.0, "advertisements")
+        assert bridge.ros_subscriptions == set()
+        assert plant._viz.markers_published == 0  # nobody needs them: the plant skips them
+        client.subscribe({1: client.channels()["markers"]["id"]})
+        spin_until(executor, lambda: client.got(1), 15.0, "markers through the bridge")
+        assert bridge.ros_subscriptions == {"markers"}
+        client.subscribe({2: client.channels()["tf"]["id"]})
+        spin_until(executor, lambda: client.got(2), 15.0, "frame transforms")
+        assert bridge.ros_subscriptions == {"markers", "odom", "joint_states"}
+        client.ws.send(json.dumps({"op": "unsubscribe", "subscriptionIds": [1, 2]}))
+        spin_until(executor, lambda: not bridge.ros_subscriptions, 10.0, "subscriptions dropped")
+    finally:
+        client.close()
