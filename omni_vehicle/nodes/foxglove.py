@@ -40,7 +40,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
 from omni_vehicle.bag.schema import canonical_type_name, schema_text
-from omni_vehicle.interfaces import SUITE_TOPICS, TRACTION_FIELDS, joint_names
+from omni_vehicle.interfaces import SUITE_TOPICS, TRACTION_ROW_FIELDS, joint_names
 from omni_vehicle.ros.conversions import MessageError, odometry_pose_from_cdr, twist_from_cdr
 from omni_vehicle.ros.diagnostics import ThrottledWarnings
 from omni_vehicle.ros.params import ConfigError, declare_config, load_node_vehicle, ros_param
@@ -56,6 +56,7 @@ DEFAULT_TOPICS: dict[str, str] = {
     "pod_setpoints": "sensor_msgs/msg/JointState",
     "joint_states": "sensor_msgs/msg/JointState",
     "odom": "nav_msgs/msg/Odometry",
+    "wheel_odom": "nav_msgs/msg/Odometry",
     "traction": "std_msgs/msg/Float64MultiArray",
     "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
     "/clock": "rosgraph_msgs/msg/Clock",
@@ -73,9 +74,9 @@ _DRAWN_FROM = {
     "traction": "std_msgs/msg/Float64MultiArray",
     "cmd_vel": "geometry_msgs/msg/Twist",
 }
-_UTIL = TRACTION_FIELDS.index("traction_utilization")
-_ROLL = TRACTION_FIELDS.index("lambda_roll_N")
-_LAT = TRACTION_FIELDS.index("lambda_lat_N")
+_UTIL = TRACTION_ROW_FIELDS.index("traction_utilization")
+_ROLL = TRACTION_ROW_FIELDS.index("lambda_roll_N")
+_LAT = TRACTION_ROW_FIELDS.index("lambda_lat_N")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -458,10 +459,10 @@ class FoxgloveBridge(Node):
         n = self._vehicle.n_pods
         table = self._latest_traction()
         if table is None or table.shape[0] != n:
-            table = np.zeros((n, len(TRACTION_FIELDS)))
-        sliding = None
-        if "sliding" in TRACTION_FIELDS:
-            sliding = table[:, TRACTION_FIELDS.index("sliding")] > 0.5
+            table = np.zeros((n, len(TRACTION_ROW_FIELDS)))
+        sliding = None  # rows of older plants (and bags) have no sliding column
+        if "sliding" in TRACTION_ROW_FIELDS and table.shape[1] == len(TRACTION_ROW_FIELDS):
+            sliding = table[:, TRACTION_ROW_FIELDS.index("sliding")] > 0.5
         markers = scene_markers(
             self._vehicle, self._pose, joints[0], table[:, _ROLL], table[:, _LAT],
             table[:, _UTIL], sliding=sliding,

@@ -5,7 +5,7 @@ axes, REP 103) and ``joint_states`` (the current steering angles beta_i, looked 
 Every ``1 / rate_hz`` of the node clock (``use_sim_time`` works) it ramps the executed twist
 towards the command within the acceleration limits, solves the model's inverse kinematics at the
 current beta, scales the whole twist down if a joint limit would be exceeded
-(:mod:`omni_vehicle.ros.twist_limits`), and publishes
+(:mod:`omni_vehicle.control.limiter`), and publishes
 
 - ``pod_setpoints`` (sensor_msgs/JointState): ``velocity`` = beta_dot / phi_dot setpoints, rad/s,
   ``position`` = the beta the setpoints were computed for (steer joints) and NaN (wheels);
@@ -32,9 +32,12 @@ import dataclasses
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
+from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from omni_vehicle.control.limiter import effective_limits, limit_command
+from omni_vehicle.interfaces import WHEEL_ODOM_TOPIC
 from omni_vehicle.model import InverseKinematics
 from omni_vehicle.ros.conversions import (
     OK,
@@ -55,7 +58,7 @@ from omni_vehicle.ros.conversions import (
 from omni_vehicle.ros.diagnostics import ThrottledWarnings
 from omni_vehicle.ros.params import ConfigError, declare_config, load_node_vehicle, ros_param
 from omni_vehicle.ros.runner import run_node
-from omni_vehicle.ros.twist_limits import limit_command
+from omni_vehicle.ros.wheel_odometry import JointStateOdometry
 
 STATUS_NAME = "omni_vehicle/kinematics"
 
@@ -140,7 +143,11 @@ class KinematicsConfig:
     )
     base_frame_id: str = ros_param(
         "base_link",
-        "frame_id of cmd_vel_limited in stamped mode when the command has none.",
+        "frame_id of cmd_vel_limited in stamped mode when the command has none; child frame "
+        "of wheel_odom.",
+    )
+    odom_frame_id: str = ros_param(
+        "odom", "Frame of wheel_odom's pose (header.frame_id, REP 105)."
     )
     diagnostics_period_s: float = ros_param(
         1.0,
@@ -199,9 +206,12 @@ class KinematicsNode(Node):
         n = self._vehicle.n_pods
         self._ik = InverseKinematics(self._vehicle)  # compiled before the first tick
         self._layout = JointLayout(n)
+        # Wheel odometry: what a real drive controller computes from its encoders; under slip
+        # it drifts from the plant's ground-truth odom.
+        self._wheel_odom = JointStateOdometry(self._vehicle, self._config.odom_frame_id,
+                                              self._config.base_frame_id,
+                                              logger=self.get_logger())
         self._period_s = 1.0 / self._config.rate_hz
-        self._wheel_motor_radps = min(p.wheel_motor.speed_radps for p in self._vehicle.pods)
-        self._steer_motor_radps = min(p.steer_motor.speed_radps for p in self._vehicle.pods)
         self._limits = self._effective_limits(self._config)
 
         self._warnings = ThrottledWarnings(self.get_logger())
@@ -231,6 +241,7 @@ class KinematicsNode(Node):
         self._setpoint_pub = self.create_publisher(JointState, "pod_setpoints", 10)
         self._limited_pub = self.create_publisher(twist_type, "cmd_vel_limited", 10)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._wheel_odom_pub = self.create_publisher(Odometry, WHEEL_ODOM_TOPIC, 10)
         # Plain Twist is taken raw and read from its CDR bytes (twist_from_cdr): at 1 kHz the
         # Python message objects would be most of this node's CPU.
         self.create_subscription(
@@ -275,23 +286,15 @@ class KinematicsNode(Node):
 
     # ---------------------------------------------------------------------------- parameters
     def _effective_limits(self, config: KinematicsConfig) -> dict[str, float]:
-        limits = {}
-        for name, motor, what in (
-            ("max_wheel_speed_radps", self._wheel_motor_radps, "wheel"),
-            ("max_steer_rate_radps", self._steer_motor_radps, "steering"),
-        ):
-            value = getattr(config, name)
-            if value == 0.0:
-                value = motor
-            elif value > motor:
-                self.get_logger().warning(
-                    f"{name} = {value:g} exceeds the {what} motor speed limit {motor:g} rad/s "
-                    "of the vehicle file; using the motor limit"
-                )
-                value = motor
-            limits[name] = float(value)
-        limits["max_linear_accel_mps2"] = config.max_linear_accel_mps2
-        limits["max_angular_accel_radps2"] = config.max_angular_accel_radps2
+        limits, warnings = effective_limits(
+            self._vehicle,
+            max_wheel_speed_radps=config.max_wheel_speed_radps,
+            max_steer_rate_radps=config.max_steer_rate_radps,
+            max_linear_accel_mps2=config.max_linear_accel_mps2,
+            max_angular_accel_radps2=config.max_angular_accel_radps2,
+        )
+        for line in warnings:
+            self.get_logger().warning(line)
         return limits
 
     def _on_config(self, config: KinematicsConfig) -> None:
@@ -347,6 +350,11 @@ class KinematicsNode(Node):
         except MessageError as exc:
             self._warnings.warn("joint_states", f"joint_states ignored: {exc}")
             return
+        try:
+            odom = self._wheel_odom.update(msg)
+            self._wheel_odom_pub.publish(odom)
+        except MessageError as exc:
+            self._warnings.warn("wheel_odom", f"wheel_odom: joint_states not integrated: {exc}")
         stamp_ns = stamp_to_ns(msg.header.stamp)
         self._beta = beta
         self._beta_time_ns = self.get_clock().now().nanoseconds

@@ -212,7 +212,7 @@ def test_shipped_foxglove_layout_uses_the_bridge_topics_and_traction_columns():
 
     from harness import REPO
 
-    from omni_vehicle.interfaces import TRACTION_FIELDS
+    from omni_vehicle.interfaces import TRACTION_ROW_FIELDS
     from omni_vehicle.nodes.foxglove import DEFAULT_TOPICS
 
     layout = json.loads((REPO / "config" / "foxglove_layout.json").read_text())
@@ -221,8 +221,8 @@ def test_shipped_foxglove_layout_uses_the_bridge_topics_and_traction_columns():
     assert {"3D", "Plot", "DiagnosticSummary"} <= kinds
     topics = {"/" + t.lstrip("/") for t in DEFAULT_TOPICS} | {"/tf", "/scene"}
     assert set(panels["3D!omni"]["topics"]) <= topics
-    f = len(TRACTION_FIELDS)
-    util = TRACTION_FIELDS.index("traction_utilization")
+    f = len(TRACTION_ROW_FIELDS)  # the published row: utilisation is column 5 of each pod's
+    util = TRACTION_ROW_FIELDS.index("traction_utilization")
     paths = [p["value"] for p in panels["Plot!traction"]["paths"]]
     assert paths == [f"/traction.data[{i * f + util}]" for i in range(4)]
     for key in ("Plot!wheeltorque", "Plot!steertorque"):
