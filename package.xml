@@ -24,6 +24,8 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
   <!-- Python dependencies with a rosdep key (rosdistro rosdep/python.yaml). Without one, and so
        installed by the pip step of README "Using it on a full ROS 2 Jazzy install"
        (requirements-ros.txt): mcap, zstandard, lz4, llvmlite (and the tested numba version). -->
