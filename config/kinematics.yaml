@@ -12,4 +12,5 @@
     max_linear_accel_mps2: 1.0
     max_angular_accel_radps2: 1.0
     base_frame_id: base_link
+    odom_frame_id: odom            # frame of wheel_odom's pose
     diagnostics_period_s: 1.0

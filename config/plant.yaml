@@ -3,6 +3,8 @@
 /**:
   ros__parameters:
     vehicle_file: ""               # '' = share/omni_vehicle/config/navy_vehicle.yaml
+    contact_model: friction        # friction (pods slide beyond mu F_z) | no_slip (the paper's)
+    surface_file: ""               # floor regions with their own mu, e.g. surface_wet_patch.yaml
     dt_s: 0.001                    # fixed integration step
     publish_rate_hz: 100.0         # control period; 1/rate must be a whole number of steps
     real_time_factor: 1.0          # 1 real time, 10 ten times faster, 0 as fast as possible

@@ -222,13 +222,16 @@ def test_traction_diagnostics_per_pod_and_utilization_rises_with_acceleration(
     assert hard > 2.0 * gentle > 0.0, (gentle, hard)
 
 
-def test_external_wrench_beyond_friction_is_an_error(ros_context, executor):
+@pytest.mark.parametrize("contact_model, message", [("no_slip", "slip predicted"),
+                                                     ("friction", "sliding")])
+def test_external_wrench_beyond_friction_is_an_error(ros_context, executor, contact_model,
+                                                     message):
     """A yaw moment of 500 kN m (about 11 x the 44 kN m the tires' friction can resist).
 
     Casters yield to a push (the vehicle accelerates instead of slipping), so a mere force beyond
     mu m g leaves the no-slip multipliers below friction; a large moment does not.
     """
-    plant = _plant(ros_context, executor, setpoint_timeout_s=0.0)
+    plant = _plant(ros_context, executor, setpoint_timeout_s=0.0, contact_model=contact_model)
     probe = Probe(ros_context, executor)
     wrench = array_to_wrench_stamped([0.0, 0.0, 5e5], plant.get_clock().now().to_msg(), "base_link")
 
@@ -244,7 +247,7 @@ def test_external_wrench_beyond_friction_is_an_error(ros_context, executor):
     spin_until(executor, slipping, 20.0, "ERROR traction on every pod")
     msg = next(m for m in probe.diagnostics if all_pods_error(m))
     status = next(s for s in msg.status if s.name == traction_status_name(0))
-    assert status.message == "slip predicted"
+    assert status.message == message
     assert float(status_values(status)["traction_utilization"]) >= 1.0
     before = [m for m in probe.diagnostics if m is not msg][:1]
     if before and stamp_to_ns(before[0].header.stamp) < stamp_to_ns(msg.header.stamp):

@@ -191,7 +191,7 @@ def test_a_case_the_model_refuses_is_recorded_invalid_with_the_reason(tmp_path):
     from omni_vehicle.study.cases import evaluate_case
     from omni_vehicle.study.sweep import payload_of
 
-    study = load_study(_study(tmp_path, "  simulator: {contact_model: friction}\n"))
+    study = load_study(_study(tmp_path, "  simulator: {contact_model: ice}\n"))
     row = evaluate_case(payload_of(study), study.cases()[0])
     assert row["status"] == "invalid" and "contact_model" in row["reason"]
     assert row["case_id"] == 0 and row["scenario"] == "fig14"

@@ -39,16 +39,18 @@ def test_suite_in_four_processes_completes_the_manoeuvre_into_a_complete_bag_and
     executor, ros_context, tmp_path
 ):
     from geometry_msgs.msg import Twist
+    from nav_msgs.msg import Odometry
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
     scenario = write_short_scenario(tmp_path / "scenario.yaml", segment_s=1.0)
     bag_dir = tmp_path / "bag"
     probe = Probe(executor, ros_context, NS)
-    # Placeholders (never used) for the kinematics node's two topics, so that the recorder
+    # Placeholders (never used) for the kinematics node's topics, so that the recorder
     # subscribes to them before the kinematics node exists and catches its first messages.
     probe.publisher(JointState, "pod_setpoints")
     probe.publisher(Twist, "cmd_vel_limited")
+    probe.publisher(Odometry, "wheel_odom")
     with Suite(tmp_path) as suite:
         recorder = suite.start("recorder", node_command(
             "recorder", NS, use_sim_time=True, output=bag_dir, topics=list(SUITE_TOPICS),
