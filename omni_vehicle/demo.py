@@ -52,6 +52,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="run the Foxglove bridge beside it (ws://127.0.0.1:8765; with --real-time "
                    "to watch it live)")
     p.add_argument("--foxglove-port", type=int, default=8765, help="port of --foxglove")
+    p.add_argument("--surface", default="",
+                   help="floor YAML with regions of their own friction (e.g. "
+                   "config/surface_wet_patch.yaml): the plant's surface_file")
+    p.add_argument("--contact-model", choices=("friction", "no_slip"), default="friction",
+                   help="friction (default: pods slide beyond mu F_z) or no_slip (the paper's)")
     p.add_argument("--no-report", action="store_true", help="write the bag only")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
@@ -149,6 +154,7 @@ def run_demo(
     timeout_factor: float = 20.0,
     executor_kind: str = "events",
     foxglove_port: int | None = None,
+    plant_params: dict | None = None,
 ) -> DemoResult:
     """Run the node suite on ``scenario`` in one executor; write a bag and the report.
 
@@ -168,6 +174,8 @@ def run_demo(
         Extra ROS arguments (``--ros-args ...``) for every node.
     timeout_factor : float
         Wall-time budget as a multiple of the scenario length (a stuck graph fails, never hangs).
+    plant_params : dict, optional
+        More plant parameters (``surface_file``, ``contact_model``, ...).
     foxglove_port : int, optional
         Also run the Foxglove bridge on this port (0 = any free port), on a thread of its own.
 
@@ -222,6 +230,7 @@ def run_demo(
             lockstep=True,
             real_time_factor=1.0 if real_time else 0.0,
             publish_rate_hz=rate_hz,
+            **(plant_params or {}),
         ))
         kinematics = KinematicsNode(context=ctx, parameter_overrides=params(
             use_sim_time=True, rate_hz=rate_hz,
@@ -317,13 +326,32 @@ def main(argv: list[str] | None = None) -> int:
         print(f"omni-vehicle demo: {out / 'bag'} already exists; choose another --out",
               file=sys.stderr)
         return 2
+    plant_params = {"contact_model": opts.contact_model}
+    if opts.surface:
+        from omni_vehicle.model import load_surface
+        from omni_vehicle.scenario import shipped_or_given
+
+        surface = shipped_or_given(opts.surface)
+        try:
+            load_surface(surface)
+        except ValueError as exc:
+            print(f"omni-vehicle demo: {exc}", file=sys.stderr)
+            return 2
+        plant_params["surface_file"] = str(surface.resolve())
+    from omni_vehicle.model import _warmup
+
+    notice = _warmup.compile_notice()
+    if notice:
+        # Compile before the clock starts: the real-time factor is the simulation's alone.
+        print(f"omni-vehicle demo: {notice}", flush=True)
+        _warmup.warm_up()
     mode = "real time" if opts.real_time else "as fast as possible, lockstep"
     print(f"omni-vehicle demo: scenario {scenario.name or 'custom'!r}, "
           f"{scenario.duration_s:.1f} s, {mode}")
     result = run_demo(
         out, scenario, real_time=opts.real_time, report=not opts.no_report,
         progress=not opts.no_progress and sys.stderr.isatty(), ros_args=ros_args,
-        foxglove_port=opts.foxglove_port if opts.foxglove else None,
+        foxglove_port=opts.foxglove_port if opts.foxglove else None, plant_params=plant_params,
     )
     print(f"  simulated {result.sim_time_s:.1f} s in {result.wall_time_s:.1f} s of wall time "
           f"({result.sim_time_s / max(result.wall_time_s, 1e-9):.1f}x real time)")

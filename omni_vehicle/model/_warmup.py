@@ -42,11 +42,11 @@ KERNEL_MODULES = (
     "omni_vehicle.model.tire",
 )
 
-#: Wall time of a cold compile of every kernel (:func:`warm_up` on an empty cache) on a host whose
-#: Simulator.step() takes about 2 us, rounded up. Measured 2026-12-17 18:55 UTC on the project's
-#: 2-vCPU machine at load 10: 315 s wall (93 s CPU) while one step took 22-27 us, i.e. about
-#: 12.7e6 steps' worth, 25 s at 2 us. The time scales with the host's speed.
-COLD_COMPILE_S = 30
+#: Wall time of a cold compile of every kernel (:func:`warm_up` on an empty cache), rounded up.
+#: The friction contact model made the stepper's kernel larger: measured 2026-12-17 19:34 UTC
+#: on the project's 2-vCPU machine, 120-131 s wall (109 s CPU) while the host ran at about
+#: 3-4x its normal speed; on an idle host about a minute. The time scales with the host's speed.
+COLD_COMPILE_S = 90
 
 NOTICE = "compiling the vehicle model (first start on this machine, about {seconds} s)"
 

@@ -382,6 +382,11 @@ class PlantNode(Node):
                 f"parameter 'initial_beta_rad' has {len(cfg.initial_beta_rad)} values but the "
                 f"vehicle has {n} pods: give {n} angles in rad, or [] for all zero"
             )
+        from omni_vehicle.model import _warmup
+
+        notice = _warmup.compile_notice()
+        if notice:
+            self.get_logger().info(notice)
         surface = None
         if cfg.surface_file:
             from omni_vehicle.model import load_surface
