@@ -858,7 +858,13 @@ class RecorderNode(Node):
         """Stop recording and close the bag (summary, indexes, metadata.yaml). Idempotent."""
         if self._closed:
             return
-        self._write_batch()  # everything taken so far, in log-time order
+        # What DDS has received (and acknowledged) but nobody took yet is recorded too: take
+        # every queue once more, then write everything in log-time order.
+        try:
+            self._drain_all()
+        except Exception:  # noqa: BLE001 - the context may already be shut down
+            pass
+        self._write_batch()
         self._closed = True
         self.wake.set()
         try:
