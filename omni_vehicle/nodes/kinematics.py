@@ -351,8 +351,11 @@ class KinematicsNode(Node):
             self._warnings.warn("joint_states", f"joint_states ignored: {exc}")
             return
         try:
-            odom = self._wheel_odom.update(msg)
-            self._wheel_odom_pub.publish(odom)
+            # Integrated always (right for a late subscriber), built only while subscribed.
+            odom = self._wheel_odom.update(
+                msg, build=self._wheel_odom_pub.get_subscription_count() > 0)
+            if odom is not None:
+                self._wheel_odom_pub.publish(odom)
         except MessageError as exc:
             self._warnings.warn("wheel_odom", f"wheel_odom: joint_states not integrated: {exc}")
         stamp_ns = stamp_to_ns(msg.header.stamp)

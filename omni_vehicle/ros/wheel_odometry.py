@@ -94,11 +94,12 @@ class JointStateOdometry:
         self.odometry.reset(self.initial_pose if pose_world is None else pose_world)
         self._last_ns = None
 
-    def update(self, msg: JointState) -> Odometry:
-        """Integrate one JointState; the Odometry at its stamp.
+    def update(self, msg: JointState, build: bool = True) -> Odometry | None:
+        """Integrate one JointState; the Odometry at its stamp (None with ``build=False``).
 
         The returned message is filled again by the next call: publish it (which serialises
-        it) or copy it before then.
+        it) or copy it before then. ``build=False`` integrates without building the message
+        (a node with no subscriber: the estimate stays right for a later one).
 
         Raises
         ------
@@ -127,6 +128,8 @@ class JointStateOdometry:
         else:
             self.odometry.update(beta, beta_dot, phi_dot, (t_ns - last) * 1e-9)
         self._last_ns = t_ns
+        if not build:
+            return None
         self._msg = self.message(msg.header.stamp, self._msg)
         return self._msg
 

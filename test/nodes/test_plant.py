@@ -117,6 +117,8 @@ def test_strafe_through_kinematics_moves_odom_as_commanded(ros_context, executor
     """
     kin = _kinematics(ros_context, executor, cmd_vel_timeout_s=0.0)
     probe = Probe(ros_context, executor)
+    wheel_odom = []
+    probe.node.create_subscription(Odometry, "wheel_odom", wheel_odom.append, 1000)
     spin_until(
         executor,
         lambda: probe.cmd_pub.publish(array_to_twist(np.array([0.0, 0.4, 0.0]))) or kin.has_command,
@@ -140,6 +142,15 @@ def test_strafe_through_kinematics_moves_odom_as_commanded(ros_context, executor
     assert abs(pose[0]) < 1e-6 and abs(pose[2]) < 1e-6, pose
     np.testing.assert_allclose(twist, [0.0, 0.4, 0.0], atol=1e-3)
     assert odom[-1].header.frame_id == "odom" and odom[-1].child_frame_id == "base_link"
+    # Nothing slides on the default floor: the kinematics node's wheel odometry (forward
+    # kinematics of joint_states, integrated) follows the plant's ground truth.
+    spin_until(executor, lambda: wheel_odom and stamp_to_ns(wheel_odom[-1].header.stamp)
+               >= stamp_to_ns(odom[-1].header.stamp), 10.0, "wheel_odom at 4 s")
+    same = next(m for m in wheel_odom if m.header.stamp == odom[-1].header.stamp)
+    w_pose, w_twist = odometry_to_arrays(same)
+    np.testing.assert_allclose(w_pose, pose, atol=2e-3)
+    np.testing.assert_allclose(w_twist, twist, atol=1e-3)
+    assert same.header.frame_id == "odom" and same.child_frame_id == "base_link"
 
 
 def test_joint_states_names_sizes_and_wrapping(ros_context, executor):
