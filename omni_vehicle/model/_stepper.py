@@ -24,6 +24,7 @@ from ._jit import ijit, jit
 from ._linalg import solve3
 from ._pack import (
     NPW,
+    NVP,
     P_ALPHA,
     P_D,
     P_INVD,
@@ -485,14 +486,21 @@ def _controller(pp, ctrl, pw, dt):
 
 
 @jit
-def _friction_at(pp, vp, x, pw, sv, sr):
-    """Static / kinetic friction coefficient under each wheel (floor regions), into pw."""
+def _friction_at(pp, vp, x, pw):
+    """Static / kinetic friction coefficient under each wheel (floor regions), into pw.
+
+    The floor travels at the end of ``vp`` (:func:`with_surface`): R, the (R, 4) region table,
+    the (V, 2) vertices; one array argument fewer per call than separate arrays.
+    """
     n = pp.shape[0]
-    if sr.shape[0] == 0:
+    nr = int(vp[NVP]) if vp.shape[0] > NVP else 0
+    if nr == 0:
         for i in range(n):
             pw[W_MU, i] = vp[V_MU]
             pw[W_MUK, i] = vp[V_MUK]
         return
+    sr = vp[NVP + 1:NVP + 1 + 4 * nr].reshape((nr, 4))
+    sv = vp[NVP + 1 + 4 * nr:].reshape((-1, 2))
     c = math.cos(x[2])
     sn = math.sin(x[2])
     for i in range(n):
@@ -513,7 +521,7 @@ def _wrench_body(ctrl, pw):
     return fx, fy, ctrl[C_MZ]
 
 
-@jit
+@ijit
 def _powers(pp, ctrl, pw, vx, vy, w, de):
     """Time derivatives of the energy integrals (fs_layout) at the evaluated state, into de."""
     n = pp.shape[0]
@@ -780,14 +788,14 @@ def _mixed_step(pp, vp, x, ctrl, fs, pw, acc, xe, gs, dt, want_out, out):
 
 
 @jit
-def _evaluate_now(pp, vp, x, ctrl, fs, pw, acc, out, friction, sv, sr):
+def _evaluate_now(pp, vp, x, ctrl, fs, pw, acc, out, friction):
     """Outputs at the current state with zero torque (``advance_core`` with nsteps = 0)."""
     n = pp.shape[0]
     status = STATUS_OK
     for i in range(n):
         pw[W_TS, i] = 0.0
         pw[W_TW, i] = 0.0
-    _prepare(pp, vp, x, fs, pw, friction, sv, sr)
+    _prepare(pp, vp, x, fs, pw, friction)
     # The general mixed solve (one compiled copy; equal to the twist-space solve for
     # sticking pods to round-off): sliding pods report the Coulomb force against their slip.
     _sliding_forces(pp, x, pw)
@@ -804,19 +812,28 @@ def _evaluate_now(pp, vp, x, ctrl, fs, pw, acc, out, friction, sv, sr):
     return status
 
 
+def with_surface(vp, surface):
+    """``vp`` with the packed floor appended: [vp | R | regions (R x 4) | vertices (V x 2)].
+
+    An empty floor appends only R = 0; the kernels read the floor from there.
+    """
+    verts, regions = surface.pack()
+    return np.concatenate([vp, [float(regions.shape[0])], regions.ravel(), verts.ravel()])
+
+
 @jit
-def advance(pp, vp, buf, dt, nsteps, sv, sr):
+def advance(pp, vp, buf, dt, nsteps):
     """Advance one vehicle whose buffer is ``persistent | scratch`` (:func:`buffer_layout`).
 
-    ``sv, sr``: the packed floor (``surface.Surface.pack``; empty arrays: no regions).
+    ``vp`` may carry a packed floor at its end (:func:`with_surface`).
     """
     n = pp.shape[0]
     p = buffer_layout(n)[4]
-    return advance_core(pp, vp, buf[:p], buf[p:], dt, nsteps, sv, sr)
+    return advance_core(pp, vp, buf[:p], buf[p:], dt, nsteps)
 
 
 @jit
-def advance_core(pp, vp, state, scratch, dt, nsteps, sv, sr):
+def advance_core(pp, vp, state, scratch, dt, nsteps):
     """Advance one vehicle ``nsteps`` steps of ``dt``.
 
     ``state`` is its persistent buffer, ``scratch`` any free buffer of the scratch size
@@ -855,13 +872,13 @@ def advance_core(pp, vp, state, scratch, dt, nsteps, sv, sr):
     friction = ctrl[C_CONTACT] != 0.0
     status = STATUS_OK
     if nsteps == 0:
-        status = _evaluate_now(pp, vp, x, ctrl, fs, pw, acc, out, friction, sv, sr)
+        status = _evaluate_now(pp, vp, x, ctrl, fs, pw, acc, out, friction)
     for k in range(nsteps):
         last = k == nsteps - 1
         vx0 = x[3 + 2 * n]
         vy0 = x[4 + 2 * n]
         w0 = x[5 + 2 * n]
-        _prepare(pp, vp, x, fs, pw, friction, sv, sr)
+        _prepare(pp, vp, x, fs, pw, friction)
         _controller(pp, ctrl, pw, dt)
         mixed = friction and _any_sliding(fs, n)
         ok = True
@@ -972,7 +989,7 @@ def _slide_rates(fs, pw, n):
 
 
 @jit
-def _prepare(pp, vp, x, fs, pw, friction, sv, sr):
+def _prepare(pp, vp, x, fs, pw, friction):
     """Start of a step: kinematics, modes and free rates, held loads and floor friction."""
     n = pp.shape[0]
     _kinematics_at(pp, x, pw, 0)
@@ -982,7 +999,7 @@ def _prepare(pp, vp, x, fs, pw, friction, sv, sr):
         for i in range(n):
             pw[W_SLIDE, i] = 0.0
     _hold_loads(pp, vp, pw, fs, x[5 + 2 * n])
-    _friction_at(pp, vp, x, pw, sv, sr)
+    _friction_at(pp, vp, x, pw)
 
 
 @jit
@@ -1007,11 +1024,11 @@ def _sliding_forces(pp, x, pw):
 
 
 @jit
-def advance_many(pp, vp, bufs, scratch, dt, nsteps, status, start, stop, sv, sr):
+def advance_many(pp, vp, bufs, scratch, dt, nsteps, status, start, stop):
     """:func:`advance_core` for members ``start..stop-1`` of a batch (B, persistent size).
 
     ``scratch`` is this caller's own scratch buffer. Compiled with ``nogil``: the batch
     simulator runs one call per worker thread on disjoint member ranges, in parallel.
     """
     for b in range(start, stop):
-        status[b] = advance_core(pp, vp, bufs[b], scratch, dt, nsteps, sv, sr)
+        status[b] = advance_core(pp, vp, bufs[b], scratch, dt, nsteps)

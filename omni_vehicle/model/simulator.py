@@ -208,7 +208,6 @@ class _Base:
             raise ValueError(f"surface must be a Surface or None, got {surface!r}")
         self.contact_model = contact_model
         self.surface = Surface() if surface is None else surface
-        self._sv, self._sr = self.surface.pack()
         controller = ControllerConfig() if controller is None else controller
         if not isinstance(controller, ControllerConfig):
             raise ValueError(f"controller must be a ControllerConfig, got {controller!r}")
@@ -217,7 +216,8 @@ class _Base:
         self.dt_s = _check_dt(dt_s)
         self._lead = lead
         n = self.n = vehicle.n_pods
-        self._pp, self._vp = pack_vehicle(vehicle)
+        self._pp, vp = pack_vehicle(vehicle)
+        self._vp = stp.with_surface(vp, self.surface)  # the floor travels at the end of vp
         batch = bool(lead)
         pose = check_array("initial_pose", initial_pose, (3,), batch=batch)
         beta = np.zeros(n) if initial_beta is None else check_array(
@@ -381,7 +381,7 @@ def _entry_point(dispatcher, args):
         cres = dispatcher.overloads.get(key)
         if cres is None:
             # compile (or load from the cache) with zero steps
-            dispatcher(*args[:4], 0, *args[5:])
+            dispatcher(*args[:-1], 0)
             cres = dispatcher.overloads.get(key)
         return cres.entry_point if cres is not None else dispatcher
     except Exception:  # pragma: no cover - numba internals changed
@@ -422,12 +422,11 @@ class Simulator(_Base):
                  surface: Surface | None = None):
         super().__init__(vehicle, dt_s, controller, (), initial_pose, initial_beta,
                          initial_twist_body, tire_resistance, contact_model, surface)
-        self._advance = _entry_point(stp.advance, (self._pp, self._vp, self._buf, self.dt_s, 1,
-                                                   self._sv, self._sr))
+        self._advance = _entry_point(stp.advance, (self._pp, self._vp, self._buf, self.dt_s, 1))
 
     def _refresh(self) -> None:
         # Evaluate outputs at the current state (zero steps).
-        status = stp.advance(self._pp, self._vp, self._buf, self.dt_s, 0, self._sv, self._sr)
+        status = stp.advance(self._pp, self._vp, self._buf, self.dt_s, 0)
         if status:
             self._raise_status(status)
 
@@ -441,7 +440,7 @@ class Simulator(_Base):
         """
         if n != 1:
             n = self._check_n(n)
-        status = self._advance(self._pp, self._vp, self._buf, self.dt_s, n, self._sv, self._sr)
+        status = self._advance(self._pp, self._vp, self._buf, self.dt_s, n)
         if status:
             self._raise_status(status)
         self._steps += n
@@ -500,14 +499,14 @@ class BatchSimulator(_Base):
     def _run(self, nsteps: int) -> None:
         if len(self._chunks) == 1:
             stp.advance_many(self._pp, self._vp, self._buf, self._scratch[0], self.dt_s, nsteps,
-                             self._status, 0, self.batch, self._sv, self._sr)
+                             self._status, 0, self.batch)
             return
         if self._pool is None:
             self._pool = ThreadPoolExecutor(max_workers=len(self._chunks),
                                             thread_name_prefix="omni_vehicle_batch")
         futures = [
             self._pool.submit(stp.advance_many, self._pp, self._vp, self._buf, self._scratch[k],
-                              self.dt_s, nsteps, self._status, a, b, self._sv, self._sr)
+                              self.dt_s, nsteps, self._status, a, b)
             for k, (a, b) in enumerate(self._chunks)
         ]
         for f in futures:
