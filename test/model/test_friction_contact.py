@@ -23,6 +23,7 @@ from omni_vehicle.model import (
     kinetic_energy,
     wheel_loads,
 )
+from omni_vehicle.model.odometry import WheelOdometry
 from omni_vehicle.scenario import Scenario
 
 DT = 0.001
@@ -41,6 +42,8 @@ def _drive_fig14(vehicle: Vehicle, contact_model: str, *, duration_s: float | No
     poses = np.empty((n, 3))
     util = 0.0
     slid = np.zeros(vehicle.n_pods, dtype=bool)
+    odo = WheelOdometry(vehicle)
+    odo.start(st.beta, st.beta_dot, st.phi_dot)
     for k in range(n):
         cmd = sc.twist_body(k * DT, float(st.pose_world[2]))
         bd, pd = inverse_kinematics(vehicle, cmd, st.beta)
@@ -51,6 +54,8 @@ def _drive_fig14(vehicle: Vehicle, contact_model: str, *, duration_s: float | No
         slid |= out.sliding
         st = sim.state
         poses[k] = st.pose_world
+        odo.update(st.beta, st.beta_dot, st.phi_dot, DT)
+    sim.wheel_odometry = odo  # what a drive controller integrates from the joints
     return sim, poses, util, slid
 
 
@@ -68,9 +73,16 @@ def test_friction_equals_no_slip_where_nothing_slides_over_fig14():
 
 def test_fig14_on_ice_leaves_the_path_inside_the_disc():
     veh = _vehicle(0.05)
-    _, p_f, util_f, slid = _drive_fig14(veh, "friction", duration_s=20.0)
-    _, p_n, util_n, _ = _drive_fig14(veh, "no_slip", duration_s=20.0)
+    s_f, p_f, util_f, slid = _drive_fig14(veh, "friction", duration_s=20.0)
+    s_n, p_n, util_n, _ = _drive_fig14(veh, "no_slip", duration_s=20.0)
     off = float(np.max(np.hypot(*(p_f[:, :2] - p_n[:, :2]).T)))
+    # Wheel odometry from the joints drifts from ground truth where the wheels slide, and not
+    # where they cannot.
+    drift_f = float(np.hypot(*(s_f.wheel_odometry.pose_world[:2] - p_f[-1, :2])))
+    drift_n = float(np.hypot(*(s_n.wheel_odometry.pose_world[:2] - p_n[-1, :2])))
+    print(f"wheel-odometry drift after 20 s: {drift_f * 1000:.1f} mm sliding, "
+          f"{drift_n * 1000:.3f} mm without slip")
+    assert drift_f > 10.0 * max(drift_n, 1e-4)
     print(f"mu 0.05: no-slip utilisation {util_n:.2f}; friction model leaves the no-slip path "
           f"by up to {off * 1000:.0f} mm; pods that slid {np.flatnonzero(slid).tolist()}")
     assert util_n > 1.0  # the paper's model asks for more than the floor gives ...
