@@ -27,7 +27,7 @@ TOOLS = {
     "demo": ("omni_vehicle.demo", "the paper's manoeuvre end to end: bag + report"),
     "report": ("omni_vehicle.report.cli", "figures and actuator-sizing summary from a bag"),
     "bag": ("omni_vehicle.bag.cli", "bag info | bag recover"),
-    "bench": ("omni_vehicle.bench", "the benchmark suite (numbers for the README)"),
+    "bench": ("omni_vehicle.bench", "the benchmark suite (the numbers of docs/performance.md)"),
     "urdf": ("omni_vehicle.viz.cli", "write the vehicle's URDF (robot_description)"),
     "sweep": ("omni_vehicle.study.cli", "a design study over an envelope (Dask): which motors"),
 }

@@ -23,7 +23,7 @@ import sys
 import threading
 import time
 
-from omni_vehicle.benchmarks.plant import REPO, _cpu_seconds, _model_step_us, _ros_env
+from omni_vehicle.benchmarks.plant import REPO, _cpu_seconds, _ros_env, host_speed_model_step_us
 
 BRIDGE_CPU_TARGET_PCT = 10.0
 
@@ -99,7 +99,7 @@ def bench_results(window_s: float = 10.0, warmup_s: float = 4.0) -> dict:
                                 stderr=subprocess.DEVNULL, cwd=REPO)
 
     results: dict = {"window_s": window_s, "load_average_1min": os.getloadavg()[0]}
-    results["host_speed_model_step_us"] = _model_step_us()
+    results["host_speed_model_step_us"] = host_speed_model_step_us()
     plant = start("plant", "--ros-args", "-r", f"__ns:={ns}", "-p", "real_time_factor:=1.0")
     kinematics = start("kinematics", "--ros-args", "-r", f"__ns:={ns}",
                        "-p", "cmd_vel_timeout_s:=0.0")

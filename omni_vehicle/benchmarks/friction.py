@@ -22,6 +22,7 @@ import time
 
 import numpy as np
 
+from omni_vehicle.benchmarks.plant import host_speed_model_step_us
 from omni_vehicle.model import (
     BatchSimulator,
     Simulator,
@@ -50,18 +51,6 @@ def _per_step_us(sim, steps: int, repeats: int) -> float:
     return statistics.median(samples)
 
 
-def _host_speed_us(repeats: int) -> float:
-    sim = Simulator(Vehicle.default(), DT, contact_model="no_slip")
-    _drive(sim, sim.vehicle)
-    sim.step(10)
-    step = sim.step
-    samples = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(1000):
-            step()
-        samples.append((time.perf_counter() - t0) * 1e3)
-    return statistics.median(samples)
 
 
 def friction_results(quick: bool = False) -> dict:
@@ -69,7 +58,7 @@ def friction_results(quick: bool = False) -> dict:
     steps = 2000 if quick else 10000
     repeats = 5 if quick else 9
     veh = Vehicle.default()
-    res: dict = {"host_speed_model_step_us": round(_host_speed_us(repeats), 2)}
+    res: dict = {"host_speed_model_step_us": round(host_speed_model_step_us(), 2)}
     no_slip = Simulator(veh, DT, contact_model="no_slip")
     stick = Simulator(veh, DT, contact_model="friction")
     for sim in (no_slip, stick):

@@ -1,6 +1,6 @@
 """Benchmark of the plant node: CPU share in real time, real-time factor as fast as possible.
 
-Two numbers (medians), for the README and ``omni-vehicle bench``:
+Two numbers (medians), for docs/performance.md and ``omni-vehicle bench``:
 
 1. **CPU share at real time**: a plant subprocess (``omni-vehicle plant``, dt 1 ms, 100 Hz
    publishing, real_time_factor 1) driven by a kinematics subprocess, with every output
@@ -252,7 +252,7 @@ def _fast_rtf_isolated(executor_kind: str, lockstep: bool, deadline_s: float = 6
     return json.loads(lines[-1])
 
 
-def _model_step_us() -> float:
+def host_speed_model_step_us() -> float:
     """One ``Simulator.step()`` (median of 5 x 2000, us): the host's speed at this moment.
 
     The shared host's speed changes by up to 2x over an hour; this pure-compute number, taken
@@ -279,7 +279,7 @@ def bench_results(quick: bool = False) -> dict:
         measure_cpu_share(duration_s=4.0 if quick else 10.0, warmup_s=3.0 if quick else 4.0)
     )
     results["plant_cpu_target_pct"] = CPU_TARGET_PCT
-    results["host_speed_model_step_us"] = _model_step_us()
+    results["host_speed_model_step_us"] = host_speed_model_step_us()
     for label, kind, lockstep in (
         ("events_executor", "events", False),
         ("lockstep_events_executor", "events", True),

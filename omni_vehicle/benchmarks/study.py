@@ -22,20 +22,7 @@ import tempfile
 import time
 from pathlib import Path
 
-
-def host_speed_model_step_us() -> float:
-    """One ``Simulator.step()`` (median of 5 x 2000, us), as the plant section measures it."""
-    from omni_vehicle.model import Simulator, Vehicle
-
-    sim = Simulator(Vehicle.default(), dt_s=0.001)
-    sim.step(100)
-    samples = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        for _ in range(2000):
-            sim.step()
-        samples.append((time.perf_counter() - t0) / 2000 * 1e6)
-    return statistics.median(samples)
+from omni_vehicle.benchmarks.plant import host_speed_model_step_us
 
 
 def _study_file(d: Path, n_cases: int) -> Path:

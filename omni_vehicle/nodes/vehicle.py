@@ -6,7 +6,8 @@ the plant as fast as possible with its controller keeping up (``real_time_factor
 publish_clock:=true``, about 35x real time on the paper's manoeuvre here), or faster than real
 time for a ``cmd_vel`` source in another process that follows ``/clock``.
 
-Parameters: each node declares its own (see the README tables); ``-p name:=value`` reaches both
+Parameters: each node declares its own (tables in docs/reference.md); ``-p name:=value``
+reaches both
 nodes (a name only one of them declares is ignored by the other), a ``--params-file`` can give
 each its own section (``plant:`` / ``kinematics:``). Two are set for the kinematics node from
 the plant's, so that the pair is consistent: ``use_sim_time`` = the plant's ``publish_clock``

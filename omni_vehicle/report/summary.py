@@ -1,6 +1,6 @@
 """Actuator-sizing numbers from a recorded run: pure functions on arrays, plus summary.md.
 
-Definitions (the README and ``summary.md`` repeat them):
+Definitions (docs/report.md and ``summary.md`` repeat them):
 
 * Per motor (each ``pod<i>_steer`` and ``pod<i>_wheel`` joint of ``joint_states``: effort =
   motor torque tau in N m, velocity = joint rate omega in rad/s), over the finite samples, with
