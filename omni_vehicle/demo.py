@@ -106,42 +106,42 @@ def _spin_until_recording(ex, recorder, nodes, deadline_s: float) -> None:
 
 
 def _drain(rec_ex, recorder, quiet_s: float = 0.3, limit_s: float = 5.0) -> None:
-    """Wait until the recorder has received nothing new for ``quiet_s`` (at most ``limit_s``)."""
+    """Spin the recorder until it has written nothing new for ``quiet_s`` (at most ``limit_s``).
+
+    Called after the recorder's thread has stopped, so this thread owns its executor: each
+    ``spin_once`` waits for the next message or timer (a blocking wait, not a poll).
+    """
     end = time.monotonic() + limit_s
-    last, last_change = -1, time.monotonic()
-    while time.monotonic() < end:
-        count = recorder.writer.message_count
-        if count != last:
-            last, last_change = count, time.monotonic()
-        elif time.monotonic() - last_change > quiet_s:
-            return
-        time.sleep(0.02)  # the recorder's own thread does the work; this only polls a counter
+    last, last_change = recorder.writer.message_count, time.monotonic()
+    while time.monotonic() < end and time.monotonic() - last_change < quiet_s:
+        rec_ex.spin_once(timeout_sec=0.05)
+        if recorder.writer.message_count != last:
+            last, last_change = recorder.writer.message_count, time.monotonic()
 
 
 class _Progress:
-    """A one-line progress bar on stderr (only when it is a terminal, or forced)."""
+    """The scenario-time progress bar (tqdm on stderr), with the real-time factor."""
 
     def __init__(self, total_s: float, enabled: bool):
-        self.total_s = max(total_s, 1e-9)
-        self.enabled = enabled
-        self._last = -1
+        self._bar = None
+        if enabled:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=round(total_s, 1), unit="sim s", desc="  demo",
+                             file=sys.stderr, leave=True)
 
     def update(self, t_s: float, wall_s: float) -> None:
-        if not self.enabled:
+        if self._bar is None:
             return
-        frac = min(max(t_s / self.total_s, 0.0), 1.0)
-        pct = int(frac * 100)
-        if pct == self._last:
-            return
-        self._last = pct
-        bar = "#" * (pct // 4) + "-" * (25 - pct // 4)
-        rtf = t_s / wall_s if wall_s > 0 else 0.0
-        sys.stderr.write(f"\r  [{bar}] {pct:3d}%  sim {t_s:5.1f} s  x{rtf:5.1f} real time")
-        sys.stderr.flush()
+        t_s = min(round(t_s, 1), self._bar.total)
+        if t_s > self._bar.n:
+            self._bar.update(t_s - self._bar.n)
+            self._bar.set_postfix_str(f"x{t_s / wall_s if wall_s > 0 else 0.0:.1f} real time",
+                                      refresh=False)
 
     def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
+        if self._bar is not None:
+            self._bar.close()
 
 
 def run_demo(
@@ -283,12 +283,12 @@ def run_demo(
         for node in nodes:
             if node is not recorder:
                 ex.remove_node(node)
-        if rec_thread.is_alive():
-            # Let the recorder take what is still queued before it closes the bag.
-            _drain(rec_ex, recorder)
-            stop_recording.set()
-            rec_thread.join(timeout=10.0)
         stop_recording.set()
+        if rec_thread.is_alive():
+            rec_thread.join(timeout=10.0)
+            # Let the recorder take what is still queued before it closes the bag.
+            if not rec_thread.is_alive() and recorder.error is None:
+                _drain(rec_ex, recorder)
         if fox_thread is not None:
             fox_thread.join(timeout=10.0)
             fox_ex.remove_node(bridge)

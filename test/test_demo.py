@@ -17,6 +17,23 @@ def test_truncate_scenario_keeps_the_first_seconds():
         np.testing.assert_allclose(short.twist_world(t), full.twist_world(t), atol=1e-12)
 
 
+def test_progress_bar_shows_scenario_time_and_real_time_factor(capsys):
+    from omni_vehicle.demo import _Progress
+
+    bar = _Progress(10.0, enabled=True)
+    bar.update(2.5, wall_s=0.5)
+    bar.update(2.5, wall_s=0.6)  # no progress: nothing new drawn
+    bar.update(20.0, wall_s=4.0)  # clamped to the scenario's length
+    bar.close()
+    err = capsys.readouterr().err  # tqdm redraws at most every 0.1 s: the last state is shown
+    assert "10.0/10.0" in err and "x2.5 real time" in err  # 10 s of scenario in 4 s
+    assert "20.0" not in err
+    quiet = _Progress(10.0, enabled=False)
+    quiet.update(5.0, wall_s=1.0)
+    quiet.close()
+    assert capsys.readouterr().err == ""
+
+
 def _trajectory(bag_dir):
     """(stamps ns, poses (K, 3)) of the recorded odometry, by header stamp (sim time)."""
     from nav_msgs.msg import Odometry
