@@ -21,7 +21,8 @@ from pathlib import Path
 from typing import Any
 
 from omni_vehicle.report.analysis import Analysis, analyse
-from omni_vehicle.report.loader import REPORT_TOPICS, RunData, load_run
+from omni_vehicle.report.loader import REPORT_TOPICS, load_run
+from omni_vehicle.report.series import RunData
 from omni_vehicle.report.summary import SCHEMA, summary_markdown
 
 __all__ = [

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from omni_vehicle.report import summary as sm
-from omni_vehicle.report.loader import RunData, TwistSeries
+from omni_vehicle.report.series import RunData, TwistSeries
 from omni_vehicle.report.slip import merge_slip_summary
 from omni_vehicle.report.trajectory import integrate_twist, tracking_error
 

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from omni_vehicle.interfaces import SLIP_TRACTION_FIELDS
-from omni_vehicle.report.loader import OdomSeries, RunData, TractionSeries
+from omni_vehicle.report.series import OdomSeries, RunData, TractionSeries
 from omni_vehicle.report.trajectory import wrap_angle
 
 DEFINITIONS = {

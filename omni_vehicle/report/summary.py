@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 
 from omni_vehicle.interfaces import TRACTION_ERROR
-from omni_vehicle.report.loader import JointSeries, RunData, TractionSeries
+from omni_vehicle.report.series import JointSeries, RunData, TractionSeries
 from omni_vehicle.report.slip import slip_markdown
 
 #: Schema id of summary.json (bump when a key changes meaning).

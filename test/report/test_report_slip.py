@@ -26,7 +26,8 @@ from omni_vehicle.report.figures import (
     fig18_spatial_response,
     fig20_traction,
 )
-from omni_vehicle.report.loader import KNOWN_TRACTION_FIELDS, OdomSeries, traction_fields
+from omni_vehicle.report.loader import KNOWN_TRACTION_FIELDS, traction_fields
+from omni_vehicle.report.series import OdomSeries
 from omni_vehicle.report.slip import wheel_odometry_drift
 
 RATE_HZ = 50.0
