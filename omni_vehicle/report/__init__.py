@@ -22,8 +22,9 @@ from typing import Any
 
 from omni_vehicle.report.analysis import Analysis, analyse
 from omni_vehicle.report.loader import REPORT_TOPICS, load_run
+from omni_vehicle.report.markdown import summary_markdown
 from omni_vehicle.report.series import RunData
-from omni_vehicle.report.summary import SCHEMA, summary_markdown
+from omni_vehicle.report.summary import SCHEMA
 
 __all__ = [
     "SCHEMA",
