@@ -9,18 +9,22 @@ Array conventions (``omni_vehicle.model``; REP 103): twists are ``(v_x, v_y, ome
 axes, m/s and rad/s; poses are ``(X, Y, theta)`` in the odom (world) frame; per-pod arrays have
 shape ``(N,)``, steering joint ``pod<i>_steer`` and wheel joint ``pod<i>_wheel`` at index
 ``i - 1``.
+
+Two neighbours hold what used to live here as well: the hand-written CDR wire format (raw
+readers of serialized bytes and :class:`~omni_vehicle.ros._cdr.CdrTemplate`) in the private
+:mod:`omni_vehicle.ros._cdr`, which builds on this module, and the ``diagnostic_msgs``
+builders in :mod:`omni_vehicle.ros.diagnostics`. Their names stay importable from here for
+now (see the end of the module).
 """
 
 from __future__ import annotations
 
 import array
 import math
-import struct
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time as TimeMsg
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist, TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
@@ -33,7 +37,6 @@ from omni_vehicle.interfaces import TRACTION_ROW_FIELDS, joint_names
 #: zero), so the covariance is a small diagonal rather than an estimate of sensor error.
 GROUND_TRUTH_VARIANCE = 1e-9
 
-_CDR_LE = b"\x00\x01"  # encapsulation of little-endian plain CDR (what rmw_fastrtps writes)
 _TWIST_FIELDS = ("linear.x", "linear.y", "linear.z", "angular.x", "angular.y", "angular.z")
 _WRENCH_FIELDS = ("force.x", "force.y", "force.z", "torque.x", "torque.y", "torque.z")
 
@@ -54,29 +57,6 @@ def ns_to_stamp(t_ns: int) -> TimeMsg:
     """Integer nanoseconds (>= 0) as ``builtin_interfaces/Time``."""
     sec, nanosec = divmod(int(t_ns), 1_000_000_000)
     return TimeMsg(sec=sec, nanosec=nanosec)
-
-
-_TIME = struct.Struct("<iI")
-
-
-def clock_ns_from_cdr(data: bytes) -> int:
-    """The time of a serialized rosgraph_msgs/Clock (``raw=True`` bytes), integer ns.
-
-    Raises
-    ------
-    MessageError
-        The bytes are not a Clock message.
-    """
-    if len(data) == 4 + _TIME.size and bytes(data[:2]) == _CDR_LE:
-        sec, nanosec = _TIME.unpack_from(data, 4)
-        return sec * 1_000_000_000 + nanosec
-    from rclpy.serialization import deserialize_message
-    from rosgraph_msgs.msg import Clock
-
-    try:
-        return stamp_to_ns(deserialize_message(bytes(data), Clock).clock)
-    except Exception as exc:  # noqa: BLE001 - rclpy raises several types for bad bytes
-        raise MessageError(f"not a rosgraph_msgs/Clock ({len(data)} bytes): {exc}") from None
 
 
 # --------------------------------------------------------------------------------------------
@@ -245,32 +225,6 @@ def _planar_twist(values: Sequence[float]) -> np.ndarray:
     return np.array([values[0], values[1], values[5]], dtype=np.float64)
 
 
-_TWIST6 = struct.Struct("<6d")
-
-
-def twist_from_cdr(data: bytes) -> np.ndarray:
-    """:func:`twist_to_array` of a serialized geometry_msgs/Twist (``raw=True`` bytes).
-
-    A Twist is six doubles after the 4-byte CDR encapsulation header; reading them directly
-    skips building three Python message objects per message, which is most of the cost of a
-    1 kHz ``cmd_vel``. Any other encapsulation falls back to ``deserialize_message``.
-
-    Raises
-    ------
-    MessageError
-        Not a Twist, or a non-finite field (named).
-    """
-    if len(data) == 4 + _TWIST6.size and bytes(data[:2]) == _CDR_LE:
-        return _planar_twist(_TWIST6.unpack_from(data, 4))
-    from rclpy.serialization import deserialize_message
-
-    try:
-        msg = deserialize_message(bytes(data), Twist)
-    except Exception as exc:  # noqa: BLE001 - rclpy raises several types for bad bytes
-        raise MessageError(f"not a geometry_msgs/Twist ({len(data)} bytes): {exc}") from None
-    return twist_to_array(msg)
-
-
 def array_to_twist(twist_body: np.ndarray, out: Twist | None = None) -> Twist:
     """``(v_x, v_y, omega)`` as a Twist (other components zero)."""
     msg = Twist() if out is None else out
@@ -379,155 +333,6 @@ def odometry_to_arrays(msg: Odometry) -> tuple[np.ndarray, np.ndarray]:
     )
 
 
-_UINT32 = struct.Struct("<I")
-_POSE7 = struct.Struct("<7d")
-
-
-def odometry_pose_from_cdr(data: bytes) -> tuple[float, float, float]:
-    """``(X, Y, theta)`` of a serialized nav_msgs/Odometry (a ``raw=True`` subscription's bytes).
-
-    Reads the pose straight from the CDR bytes: header stamp, the two frame id strings, then
-    position and orientation (doubles aligned to 8 from the start of the body), about a
-    microsecond where deserializing the whole message into Python objects (two 36-element
-    covariances, nested messages) costs tens. Any other encapsulation, or bytes too short for
-    what they announce, falls back to ``rclpy.serialization.deserialize_message``.
-
-    Raises
-    ------
-    MessageError
-        The bytes are not an Odometry message.
-    """
-    if bytes(data[:2]) == _CDR_LE:
-        body = memoryview(data)[4:]
-        try:
-            pos = 8  # header.stamp: int32 sec, uint32 nanosec
-            for _ in range(2):  # header.frame_id, child_frame_id: uint32 length (with NUL), chars
-                pos += -pos % 4
-                (length,) = _UINT32.unpack_from(body, pos)
-                pos += 4 + length
-            pos += -pos % 8
-            x, y, _z, qx, qy, qz, qw = _POSE7.unpack_from(body, pos)
-        except struct.error:
-            pass  # truncated or another layout: let the full deserializer decide
-        else:
-            return x, y, _yaw(qx, qy, qz, qw)
-    from rclpy.serialization import deserialize_message
-
-    try:
-        msg = deserialize_message(bytes(data), Odometry)
-    except Exception as exc:  # noqa: BLE001 - rclpy raises several types for bad bytes
-        raise MessageError(f"not a nav_msgs/Odometry message ({len(data)} bytes): {exc}") from None
-    pose, _ = odometry_to_arrays(msg)
-    return float(pose[0]), float(pose[1]), float(pose[2])
-
-
-# --------------------------------------------------------------------------------------------
-# Serialized messages of a fixed shape (raw publishing)
-# --------------------------------------------------------------------------------------------
-_STAMP_SENTINEL = (0x12345678, 0x1ABCDEF0)
-
-
-def _sentinels(count: int, block: int) -> np.ndarray:
-    """``count`` doubles no real message holds, distinct from every other block's."""
-    return -(np.arange(count, dtype=np.float64) + 1.0 + 1000.0 * block) * 1.2345678e-300
-
-
-class CdrTemplate:
-    """Bytes of one message shape, re-filled per message: publishing without message objects.
-
-    ``Publisher.publish(bytes)`` skips rclpy's conversion of a Python message into C (most of a
-    publish's cost, 8-13 us for a JointState or an Odometry here); building those bytes from
-    a template costs about a microsecond. The template is the rmw's own serialization of a
-    prototype whose variable fields hold sentinel values, so every offset is found, never
-    computed from alignment rules; the constructor checks a round trip through
-    ``deserialize_message`` and raises ``ValueError`` if anything does not match (callers then
-    publish messages instead).
-
-    Parameters
-    ----------
-    prototype : ROS message
-        The constant fields (names, frame ids, covariances) as they must be sent. Its
-        ``header.stamp`` is the stamp slot.
-    blocks : dict of str to (setter, int)
-        Name -> (function writing a sequence of doubles into the prototype, their count): each
-        block of doubles must be contiguous in the message (a float64[] field, or consecutive
-        float64 fields such as a Point followed by a Quaternion).
-    """
-
-    def __init__(self, prototype, blocks: dict):
-        from rclpy.serialization import deserialize_message, serialize_message
-
-        self._type = type(prototype)
-        prototype.header.stamp = TimeMsg(sec=_STAMP_SENTINEL[0], nanosec=_STAMP_SENTINEL[1])
-        for k, (setter, count) in enumerate(blocks.values()):
-            setter(prototype, _sentinels(count, k))
-        data = serialize_message(prototype)
-        self._template = bytes(data)
-        self._stamp_offset = self._find(struct.pack("<iI", *_STAMP_SENTINEL), "header.stamp")
-        self._blocks = {
-            name: (self._find(_sentinels(count, k).tobytes(), name), count)
-            for k, (name, (_, count)) in enumerate(blocks.items())
-        }
-        # Self-check: random values in, the same values out of the rmw's deserializer.
-        rng = np.random.default_rng(0)
-        values = {name: rng.normal(size=count) for name, (_, count) in self._blocks.items()}
-        decoded = deserialize_message(self.encode(1_234_567_890_123, **values), self._type)
-        expected = deserialize_message(self._template, self._type)  # the constant fields
-        for name, (setter, _) in blocks.items():
-            setter(expected, values[name])
-        probe = deserialize_message(serialize_message(expected), self._type)
-        if stamp_to_ns(decoded.header.stamp) != 1_234_567_890_123 or any(
-            getattr(decoded, f) != getattr(probe, f)
-            for f in probe.get_fields_and_field_types()
-            if f != "header"
-        ):
-            raise ValueError(f"the {self._type.__name__} template does not round-trip")
-
-    def _find(self, needle: bytes, what: str) -> int:
-        offset = self._template.find(needle)
-        if offset < 0 or self._template.find(needle, offset + 1) >= 0:
-            raise ValueError(f"{what} not found exactly once in the serialized prototype")
-        return offset
-
-    def encode(self, stamp_ns: int, **blocks) -> bytes:
-        """The serialized message with ``header.stamp`` = ``stamp_ns`` and the given blocks."""
-        buf = bytearray(self._template)
-        sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
-        struct.pack_into("<iI", buf, self._stamp_offset, sec, nanosec)
-        for name, values in blocks.items():
-            offset, count = self._blocks[name]
-            block = np.ascontiguousarray(values, dtype="<f8")
-            if block.shape != (count,):
-                raise ValueError(f"{name} must have {count} values, got shape {block.shape}")
-            buf[offset : offset + 8 * count] = block.tobytes()
-        return bytes(buf)
-
-
-def joint_state_template(names: Sequence[str], fields: Sequence[str]) -> CdrTemplate:
-    """A :class:`CdrTemplate` of a JointState with ``names`` and the float64[] ``fields`` filled
-    (one value per name, in name order; the other fields empty). Blocks are named by field."""
-    proto = JointState()
-    proto.name = list(names)
-
-    def setter(field):
-        return lambda msg, v: setattr(msg, field, _double_array(np.asarray(v)))
-
-    return CdrTemplate(proto, {f: (setter(f), len(names)) for f in fields})
-
-
-def odometry_template(frame_id: str, child_frame_id: str) -> CdrTemplate:
-    """A :class:`CdrTemplate` of the plant's Odometry: blocks ``pose`` (position x, y, z,
-    orientation x, y, z, w) and ``twist`` (linear x, y, z, angular x, y, z); the covariance is
-    the ground-truth diagonal of :func:`odometry_msg`. Fill them with :func:`odometry_blocks`."""
-    proto = Odometry()
-    proto.header.frame_id = frame_id
-    proto.child_frame_id = child_frame_id
-    proto.pose.covariance = _GROUND_TRUTH_COV
-    proto.twist.covariance = _GROUND_TRUTH_COV
-
-    return CdrTemplate(proto, {"pose": (_set_pose, 7), "twist": (_set_twist, 6)})
-
-
 def _set_pose(msg: Odometry, v: Sequence[float]) -> None:
     """Position x, y, z and orientation x, y, z, w of an Odometry from 7 values."""
     p, q = msg.pose.pose.position, msg.pose.pose.orientation
@@ -591,52 +396,48 @@ def traction_from_msg(msg: Float64MultiArray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------------------------
-# diagnostics
+# moved; importers will switch
 # --------------------------------------------------------------------------------------------
-#: Diagnostic levels as ints (the message constants are one-byte ``bytes``).
-OK, WARN, ERROR, STALE = 0, 1, 2, 3
-LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR", STALE: "STALE"}
+# These names lived here before the split of issue #13 and are still imported from here by
+# nodes, benchmarks and tests. They are re-exported until each importer imports them from the
+# new module; then this block goes. The diagnostic builders come from a module that does not
+# import this one, so they are plain imports. The CDR module imports this one (for
+# MessageError, the finiteness check and the message fallbacks), so its names are resolved on
+# first access (PEP 562) instead of at import, which would be a circular import.
+from omni_vehicle.ros.diagnostics import (  # noqa: E402, F401 - moved; importers will switch
+    ERROR,
+    LEVEL_NAMES,
+    OK,
+    STALE,
+    WARN,
+    _format_value,
+    diagnostic_array,
+    diagnostic_status,
+    status_level,
+    status_values,
+)
+
+_MOVED_TO_CDR = frozenset({  # moved to omni_vehicle.ros._cdr; importers will switch
+    "CdrTemplate",
+    "clock_ns_from_cdr",
+    "joint_state_template",
+    "odometry_pose_from_cdr",
+    "odometry_template",
+    "twist_from_cdr",
+    "_CDR_LE",
+    "_POSE7",
+    "_STAMP_SENTINEL",
+    "_TIME",
+    "_TWIST6",
+    "_UINT32",
+    "_sentinels",
+})
 
 
-def _format_value(value: object) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float | np.floating):
-        return f"{float(value):.6g}"
-    return str(value)
+def __getattr__(name: str):
+    """The names moved to :mod:`omni_vehicle.ros._cdr`, imported on first use."""
+    if name in _MOVED_TO_CDR:
+        from omni_vehicle.ros import _cdr
 
-
-def diagnostic_status(
-    name: str,
-    level: int | bytes,
-    message: str,
-    values: Mapping[str, object],
-    hardware_id: str = "",
-) -> DiagnosticStatus:
-    """A DiagnosticStatus whose KeyValues are ``values`` (floats with 6 significant digits)."""
-    status = DiagnosticStatus()
-    status.level = level if isinstance(level, bytes) else bytes([int(level)])
-    status.name = name
-    status.message = message
-    status.hardware_id = hardware_id
-    status.values = [KeyValue(key=k, value=_format_value(v)) for k, v in values.items()]
-    return status
-
-
-def diagnostic_array(stamp: TimeMsg, statuses: Sequence[DiagnosticStatus]) -> DiagnosticArray:
-    """A DiagnosticArray of ``statuses`` stamped ``stamp``."""
-    msg = DiagnosticArray()
-    msg.header.stamp = stamp
-    msg.status = list(statuses)
-    return msg
-
-
-def status_values(status: DiagnosticStatus) -> dict[str, str]:
-    """The KeyValues of a status as a dict (for consumers and tests)."""
-    return {kv.key: kv.value for kv in status.values}
-
-
-def status_level(status: DiagnosticStatus) -> int:
-    """The level of a status as an int (the message field is a one-byte ``bytes``)."""
-    level = status.level
-    return level[0] if isinstance(level, bytes) else int(level)
+        return getattr(_cdr, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,15 +1,18 @@
-"""Small diagnostics helpers: traction levels, per-pod statuses, throttled warnings with counts.
+"""Diagnostics helpers: status and array builders, traction levels, throttled warnings.
 
-ROS-light: builds ``diagnostic_msgs`` statuses through :mod:`omni_vehicle.ros.conversions` and
-logs through an rclpy logger, but holds no node.
+ROS-light: builds ``diagnostic_msgs`` statuses and logs through an rclpy logger, but holds no
+node. Levels are plain ints (:data:`OK` ... :data:`STALE`); the message field is a one-byte
+``bytes``, which :func:`diagnostic_status` and :func:`status_level` convert.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
+from builtin_interfaces.msg import Time as TimeMsg
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from omni_vehicle.interfaces import (
     TRACTION_ERROR,
@@ -18,8 +21,62 @@ from omni_vehicle.interfaces import (
     TRACTION_WARN,
     traction_status_name,
 )
-from omni_vehicle.ros.conversions import ERROR, OK, WARN, diagnostic_status
 
+#: Diagnostic levels as ints (the message constants are one-byte ``bytes``).
+OK, WARN, ERROR, STALE = 0, 1, 2, 3
+LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR", STALE: "STALE"}
+
+
+# --------------------------------------------------------------------------------------------
+# DiagnosticStatus / DiagnosticArray builders
+# --------------------------------------------------------------------------------------------
+def _format_value(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float | np.floating):
+        return f"{float(value):.6g}"
+    return str(value)
+
+
+def diagnostic_status(
+    name: str,
+    level: int | bytes,
+    message: str,
+    values: Mapping[str, object],
+    hardware_id: str = "",
+) -> DiagnosticStatus:
+    """A DiagnosticStatus whose KeyValues are ``values`` (floats with 6 significant digits)."""
+    status = DiagnosticStatus()
+    status.level = level if isinstance(level, bytes) else bytes([int(level)])
+    status.name = name
+    status.message = message
+    status.hardware_id = hardware_id
+    status.values = [KeyValue(key=k, value=_format_value(v)) for k, v in values.items()]
+    return status
+
+
+def diagnostic_array(stamp: TimeMsg, statuses: Sequence[DiagnosticStatus]) -> DiagnosticArray:
+    """A DiagnosticArray of ``statuses`` stamped ``stamp``."""
+    msg = DiagnosticArray()
+    msg.header.stamp = stamp
+    msg.status = list(statuses)
+    return msg
+
+
+def status_values(status: DiagnosticStatus) -> dict[str, str]:
+    """The KeyValues of a status as a dict (for consumers and tests)."""
+    return {kv.key: kv.value for kv in status.values}
+
+
+def status_level(status: DiagnosticStatus) -> int:
+    """The level of a status as an int (the message field is a one-byte ``bytes``)."""
+    level = status.level
+    return level[0] if isinstance(level, bytes) else int(level)
+
+
+# --------------------------------------------------------------------------------------------
+# traction
+# --------------------------------------------------------------------------------------------
 _UTILIZATION = TRACTION_FIELDS.index("traction_utilization")
 _SLIDING = TRACTION_ROW_FIELDS.index("sliding")
 
@@ -57,6 +114,9 @@ def traction_statuses(table: np.ndarray, hardware_id: str = "") -> list:
     return statuses
 
 
+# --------------------------------------------------------------------------------------------
+# throttled warnings
+# --------------------------------------------------------------------------------------------
 class ThrottledWarnings:
     """Warnings throttled per problem key, with a count of every occurrence.
 

@@ -1,40 +1,30 @@
-"""Message <-> array conversions: joints by name, twists, wrenches, odometry, traction, status."""
+"""Message <-> array conversions: joints by name, twists, wrenches, odometry, traction.
+
+The CDR readers and templates are tested in test_cdr.py, the diagnostic builders in
+test_diagnostics.py.
+"""
 
 import math
 
 import numpy as np
 import pytest
 from geometry_msgs.msg import Twist, TwistStamped, WrenchStamped
-from hypothesis import given, settings
-from hypothesis import strategies as st
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from omni_vehicle.interfaces import TRACTION_ROW_FIELDS, joint_names
 from omni_vehicle.ros.conversions import (
-    ERROR,
-    OK,
     JointLayout,
     MessageError,
     array_to_twist,
     array_to_twist_stamped,
     array_to_wrench_stamped,
-    clock_ns_from_cdr,
-    diagnostic_status,
-    joint_order,
-    joint_state_template,
     ns_to_stamp,
-    odometry_blocks,
     odometry_msg,
-    odometry_pose_from_cdr,
-    odometry_template,
     odometry_to_arrays,
     stamp_to_ns,
-    status_level,
-    status_values,
     traction_from_msg,
     traction_msg,
-    twist_from_cdr,
     twist_to_array,
     wrench_to_array,
 )
@@ -148,119 +138,6 @@ def test_odometry_round_trip(yaw):
     assert np.all(np.diag(cov) > 0.0) and np.count_nonzero(cov - np.diag(np.diag(cov))) == 0
 
 
-@settings(max_examples=200, deadline=None)
-@given(
-    frame_id=st.text(max_size=12),
-    child_frame_id=st.text(max_size=12),
-    pose=st.tuples(
-        st.floats(-1e6, 1e6), st.floats(-1e6, 1e6), st.floats(-math.pi + 1e-6, math.pi - 1e-6)
-    ),
-    stamp_ns=st.integers(0, 2**40),
-)
-def test_odometry_pose_read_from_cdr_bytes_equals_full_deserialization(
-    frame_id, child_frame_id, pose, stamp_ns
-):
-    """The maneuver node's raw odom path reads what deserialize_message would give."""
-    from rclpy.serialization import serialize_message
-
-    msg = odometry_msg(ns_to_stamp(stamp_ns), frame_id or "odom", child_frame_id, pose, (0, 0, 0))
-    data = serialize_message(msg)
-    assert odometry_pose_from_cdr(data) == tuple(float(v) for v in odometry_to_arrays(msg)[0])
-
-
-def test_odometry_pose_from_bad_cdr_bytes_is_a_message_error():
-    from rclpy.serialization import serialize_message
-
-    data = serialize_message(odometry_msg(ns_to_stamp(1), "odom", "base_link", (1, 2, 3), (0,) * 3))
-    for bad in (b"", data[:40], data[:12] + b"\xff\xff\xff\x7f" + data[16:]):
-        with pytest.raises(MessageError, match="not a nav_msgs/Odometry"):
-            odometry_pose_from_cdr(bad)
-
-
-@settings(max_examples=200, deadline=None)
-@given(st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=6, max_size=6))
-def test_twist_read_from_cdr_bytes_equals_the_message_path(values):
-    """The kinematics node's raw cmd_vel path accepts and rejects exactly what the other does."""
-    from rclpy.serialization import serialize_message
-
-    msg = Twist()
-    (msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.x, msg.angular.y,
-     msg.angular.z) = values
-    data = serialize_message(msg)
-    try:
-        expected = twist_to_array(msg)
-    except MessageError as exc:
-        with pytest.raises(MessageError) as raised:
-            twist_from_cdr(data)
-        assert str(raised.value) == str(exc)
-    else:
-        np.testing.assert_array_equal(twist_from_cdr(data), expected)
-
-
-def test_twist_from_bytes_that_are_not_a_twist_is_a_message_error():
-    for bad in (b"", b"\x00\x01\x00\x00" + bytes(20)):
-        with pytest.raises(MessageError, match="not a geometry_msgs/Twist"):
-            twist_from_cdr(bad)
-
-
-@settings(max_examples=100, deadline=None)
-@given(sec=st.integers(0, 2**31 - 1), nanosec=st.integers(0, 999_999_999))
-def test_clock_read_from_cdr_bytes(sec, nanosec):
-    from builtin_interfaces.msg import Time
-    from rclpy.serialization import serialize_message
-    from rosgraph_msgs.msg import Clock
-
-    data = serialize_message(Clock(clock=Time(sec=sec, nanosec=nanosec)))
-    assert clock_ns_from_cdr(data) == sec * 10**9 + nanosec
-    with pytest.raises(MessageError, match="not a rosgraph_msgs/Clock"):
-        clock_ns_from_cdr(data[:6])
-
-
-_FINITE = st.floats(allow_nan=False, allow_infinity=False, width=64)
-
-
-@settings(max_examples=60, deadline=None)
-@given(
-    stamp_ns=st.integers(0, 2**40),
-    values=st.lists(_FINITE, min_size=24, max_size=24),
-    fields=st.sampled_from([("position", "velocity", "effort"), ("position", "velocity"),
-                            ("velocity",)]),
-)
-def test_joint_state_template_bytes_are_the_message_the_layout_builds(stamp_ns, values, fields):
-    """What the plant and the kinematics publish as bytes is the JointState of the slow path."""
-    from rclpy.serialization import deserialize_message
-
-    layout = JointLayout(4)
-    template = _TEMPLATES.setdefault(fields, joint_state_template(layout.names, fields))
-    arrays = {f: np.asarray(values[8 * k : 8 * k + 8]) for k, f in enumerate(fields)}
-    data = template.encode(stamp_ns, **{f: joint_order(a[:4], a[4:]) for f, a in arrays.items()})
-    expected = layout.message(ns_to_stamp(stamp_ns),
-                              **{f: (a[:4], a[4:]) for f, a in arrays.items()})
-    assert deserialize_message(data, JointState) == expected
-
-
-_TEMPLATES: dict = {}
-
-
-@settings(max_examples=60, deadline=None)
-@given(pose=st.tuples(_FINITE, _FINITE, st.floats(-10.0, 10.0)),
-       twist=st.tuples(_FINITE, _FINITE, _FINITE), stamp_ns=st.integers(0, 2**40))
-def test_odometry_template_bytes_are_the_message_odometry_msg_builds(pose, twist, stamp_ns):
-    from nav_msgs.msg import Odometry
-    from rclpy.serialization import deserialize_message
-
-    template = _TEMPLATES.setdefault("odom", odometry_template("odom", "base_link"))
-    data = template.encode(stamp_ns, **odometry_blocks(pose, twist))
-    expected = odometry_msg(ns_to_stamp(stamp_ns), "odom", "base_link", pose, twist)
-    assert deserialize_message(data, Odometry) == expected
-
-
-def test_template_rejects_values_of_the_wrong_length():
-    template = joint_state_template(JointLayout(4).names, ("velocity",))
-    with pytest.raises(ValueError, match="velocity must have 8 values"):
-        template.encode(0, velocity=np.zeros(7))
-
-
 def test_traction_layout_is_labelled_pod_by_field():
     table = np.arange(4.0 * len(TRACTION_ROW_FIELDS)).reshape(4, -1)
     msg = traction_msg(table)
@@ -270,10 +147,3 @@ def test_traction_layout_is_labelled_pod_by_field():
     np.testing.assert_array_equal(traction_from_msg(msg), table)
     with pytest.raises(MessageError):
         traction_from_msg(Float64MultiArray())
-
-
-def test_diagnostic_status_values_and_level():
-    status = diagnostic_status("x/y", ERROR, "slip", {"a": 1.0, "b": True, "c": "text"})
-    assert status_level(status) == ERROR
-    assert status_values(status) == {"a": "1", "b": "true", "c": "text"}
-    assert status_level(diagnostic_status("x", OK, "", {})) == OK
