@@ -82,8 +82,14 @@ def assert_same_bytes(actual: bytes, case: dict) -> None:
 # --------------------------------------------------------------------------------------------
 def test_golden_file_is_what_the_rmw_serializes_today():
     """Regenerating the fixture gives the committed file: the bytes are the rmw's, not ours."""
+    import rclpy
+
+    assert GOLDEN["rmw"] == "rmw_fastrtps_cpp"  # the rmw requirements.txt installs
+    if rclpy.get_rmw_implementation_identifier() != GOLDEN["rmw"]:
+        pytest.skip(f"the fixture is {GOLDEN['rmw']}'s serialization; this process runs "
+                    f"{rclpy.get_rmw_implementation_identifier()}")
     regenerated = json.loads(json.dumps(make_cdr_golden.golden()))
-    assert regenerated["rmw"] == GOLDEN["rmw"] == "rmw_fastrtps_cpp"
+    assert regenerated["rmw"] == GOLDEN["rmw"]
     assert [c["name"] for c in regenerated["cases"]] == [c["name"] for c in GOLDEN["cases"]]
     for new, old in zip(regenerated["cases"], GOLDEN["cases"], strict=True):
         assert (new["cdr"], new["ignored"]) == (old["cdr"], old["ignored"]), old["name"]
