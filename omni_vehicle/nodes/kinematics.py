@@ -39,6 +39,7 @@ from sensor_msgs.msg import JointState
 from omni_vehicle.control.limiter import effective_limits, limit_command
 from omni_vehicle.interfaces import WHEEL_ODOM_TOPIC
 from omni_vehicle.model import InverseKinematics
+from omni_vehicle.pacing import CommandWatchdog
 from omni_vehicle.ros.conversions import (
     OK,
     WARN,
@@ -48,7 +49,6 @@ from omni_vehicle.ros.conversions import (
     array_to_twist_stamped,
     diagnostic_array,
     diagnostic_status,
-    joint_order,
     joint_state_template,
     ns_to_stamp,
     stamp_to_ns,
@@ -56,6 +56,7 @@ from omni_vehicle.ros.conversions import (
     twist_to_array,
 )
 from omni_vehicle.ros.diagnostics import ThrottledWarnings
+from omni_vehicle.ros.outputs import joint_state_output
 from omni_vehicle.ros.params import ConfigError, declare_config, load_node_vehicle, ros_param
 from omni_vehicle.ros.runner import run_node
 from omni_vehicle.ros.wheel_odometry import JointStateOdometry
@@ -216,29 +217,29 @@ class KinematicsNode(Node):
 
         self._warnings = ThrottledWarnings(self.get_logger())
         self._beta: np.ndarray | None = None
-        self._beta_time_ns = 0
-        self._beta_stale = False
+        # Tripped = joint_states stale (plant stopped) / cmd_vel timed out; node clock, ns.
+        self._beta_watchdog = CommandWatchdog(self._config.joint_states_timeout_s)
+        self._cmd_watchdog = CommandWatchdog(self._config.cmd_vel_timeout_s)
         self._cmd: np.ndarray | None = None
-        self._cmd_time_ns = 0
         self._cmd_pending = False  # an unstamped cmd_vel arrived since the last tick
         self._cmd_frame = self._config.base_frame_id
         self._twist = np.zeros(3)
         self._tick: tuple[int, np.ndarray, np.ndarray] | None = None
         self._last = None  # LimitedCommand of the last period
-        self._timed_out = False
         self._said_waiting = False
         self._nan_wheels = np.full(n, np.nan)
         self._zeros = np.zeros(n)
         self._reported_rejections = 0
-        self._setpoint_msg = None  # filled again every period (publish serialises it at once)
         try:  # pod_setpoints as bytes filled into a template (see CdrTemplate)
-            self._setpoint_cdr = joint_state_template(self._layout.names, ("position", "velocity"))
+            setpoint_cdr = joint_state_template(self._layout.names, ("position", "velocity"))
         except ValueError as exc:
-            self._setpoint_cdr = None
+            setpoint_cdr = None
             self.get_logger().warning(f"publishing message objects: {exc}")
 
         twist_type = TwistStamped if self._config.cmd_vel_stamped else Twist
-        self._setpoint_pub = self.create_publisher(JointState, "pod_setpoints", 10)
+        self._setpoints = joint_state_output(
+            self.create_publisher(JointState, "pod_setpoints", 10), self._layout,
+            ("position", "velocity"), setpoint_cdr)
         self._limited_pub = self.create_publisher(twist_type, "cmd_vel_limited", 10)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._wheel_odom_pub = self.create_publisher(Odometry, WHEEL_ODOM_TOPIC, 10)
@@ -299,6 +300,8 @@ class KinematicsNode(Node):
 
     def _on_config(self, config: KinematicsConfig) -> None:
         self._config = config
+        self._beta_watchdog.timeout_s = config.joint_states_timeout_s
+        self._cmd_watchdog.timeout_s = config.cmd_vel_timeout_s
         self._limits = self._effective_limits(config)
 
     # ---------------------------------------------------------------------------- callbacks
@@ -315,8 +318,7 @@ class KinematicsNode(Node):
             # below any useful timeout); a clock read per message costs more than the rest.
             self._cmd = twist
             self._cmd_pending = True
-            if self._timed_out:
-                self._timed_out = False
+            if self._cmd_watchdog.release():
                 self.get_logger().info("cmd_vel received again")
             return
         now_ns = self.get_clock().now().nanoseconds
@@ -339,9 +341,7 @@ class KinematicsNode(Node):
             else:
                 t_ns = stamp_ns
         self._cmd = twist
-        self._cmd_time_ns = t_ns
-        if self._timed_out:
-            self._timed_out = False
+        if self._cmd_watchdog.feed(t_ns):
             self.get_logger().info("cmd_vel received again")
 
     def _on_joint_states(self, msg: JointState) -> None:
@@ -360,9 +360,7 @@ class KinematicsNode(Node):
             self._warnings.warn("wheel_odom", f"wheel_odom: joint_states not integrated: {exc}")
         stamp_ns = stamp_to_ns(msg.header.stamp)
         self._beta = beta
-        self._beta_time_ns = self.get_clock().now().nanoseconds
-        if self._beta_stale:
-            self._beta_stale = False
+        if self._beta_watchdog.feed(self.get_clock().now().nanoseconds):
             self.get_logger().info("joint_states resumed: following cmd_vel")
         if self._tick is not None and stamp_ns == self._tick[0]:
             # beta(t) arrived after the period stamped t was computed: compute it again with
@@ -373,26 +371,23 @@ class KinematicsNode(Node):
         now_ns = self.get_clock().now().nanoseconds
         if self._cmd_pending:
             self._cmd_pending = False
-            self._cmd_time_ns = now_ns
+            self._cmd_watchdog.stamp(now_ns)
         self._compute(now_ns, self._twist.copy(), self._target(now_ns))
 
     # ---------------------------------------------------------------------------- the period
     def _target(self, now_ns: int) -> np.ndarray:
         if self._cmd is None:
             return np.zeros(3)
-        timeout = self._config.cmd_vel_timeout_s
-        if timeout > 0.0 and (now_ns - self._cmd_time_ns) * 1e-9 > timeout:
-            if not self._timed_out:
-                self._timed_out = True
-                self.get_logger().info(
-                    f"no valid cmd_vel for {timeout:g} s: ramping the twist to zero"
-                )
-            return np.zeros(3)
-        return self._cmd
+        if self._cmd_watchdog.check(now_ns):
+            self.get_logger().info(
+                f"no valid cmd_vel for {self._cmd_watchdog.timeout_s:g} s: ramping the twist "
+                "to zero"
+            )
+        return np.zeros(3) if self._cmd_watchdog.expired(now_ns) else self._cmd
 
     def _compute(self, now_ns: int, previous: np.ndarray, target: np.ndarray) -> None:
         self._tick = (now_ns, previous, target)
-        stamp = ns_to_stamp(max(now_ns, 0))
+        stamp_ns = max(now_ns, 0)
         if self._beta is None:
             if not self._said_waiting:
                 self._said_waiting = True
@@ -400,45 +395,31 @@ class KinematicsNode(Node):
                     "no joint_states yet: publishing zero setpoints until the steering angles "
                     "are known (is the plant running?)"
                 )
-            self._publish(stamp, np.zeros(3), self._zeros, self._zeros, self._nan_wheels)
+            self._publish(stamp_ns, np.zeros(3), self._zeros, self._zeros, self._nan_wheels)
             return
-        timeout = self._config.joint_states_timeout_s
-        if timeout > 0.0 and (now_ns - self._beta_time_ns) * 1e-9 > timeout:
-            if not self._beta_stale:
-                self._beta_stale = True
-                self.get_logger().warning(
-                    f"no joint_states for {timeout:g} s (plant stopped?): waiting for "
-                    "joint_states, zero setpoints until they resume"
-                )
+        if self._beta_watchdog.check(now_ns):
+            self.get_logger().warning(
+                f"no joint_states for {self._beta_watchdog.timeout_s:g} s (plant stopped?): "
+                "waiting for joint_states, zero setpoints until they resume"
+            )
+        if self._beta_watchdog.expired(now_ns):
             self._twist = np.zeros(3)
-            self._publish(stamp, np.zeros(3), self._zeros, self._zeros, self._nan_wheels)
+            self._publish(stamp_ns, np.zeros(3), self._zeros, self._zeros, self._nan_wheels)
             return
         if self._said_waiting and self._last is None:
             self.get_logger().info("joint_states received: following cmd_vel")
         cmd = limit_command(self._ik, previous, target, self._beta, self._period_s, **self._limits)
         self._last = cmd
         self._twist = cmd.twist_body
-        self._publish(stamp, cmd.twist_body, cmd.beta_dot, cmd.phi_dot, self._beta)
+        self._publish(stamp_ns, cmd.twist_body, cmd.beta_dot, cmd.phi_dot, self._beta)
 
-    def _publish(self, stamp, twist, beta_dot, phi_dot, beta) -> None:
-        if self._setpoint_cdr is not None:  # serialized from a template: see CdrTemplate
-            self._setpoint_pub.publish(self._setpoint_cdr.encode(
-                stamp_to_ns(stamp),
-                position=joint_order(beta, self._nan_wheels),
-                velocity=joint_order(beta_dot, phi_dot),
-            ))
-        else:
-            self._setpoint_msg = self._layout.message(
-                stamp,
-                position=(beta, self._nan_wheels),
-                velocity=(beta_dot, phi_dot),
-                msg=self._setpoint_msg,
-            )
-            self._setpoint_pub.publish(self._setpoint_msg)
+    def _publish(self, stamp_ns: int, twist, beta_dot, phi_dot, beta) -> None:
+        self._setpoints.publish(stamp_ns, (beta, self._nan_wheels), (beta_dot, phi_dot))
         if self._limited_pub.get_subscription_count() == 0:
             return  # nobody listens: not worth building (a subscriber is counted once matched)
         if self._config.cmd_vel_stamped:
-            self._limited_pub.publish(array_to_twist_stamped(twist, stamp, self._cmd_frame))
+            self._limited_pub.publish(
+                array_to_twist_stamped(twist, ns_to_stamp(stamp_ns), self._cmd_frame))
         else:
             self._limited_pub.publish(array_to_twist(twist))
 
@@ -451,25 +432,25 @@ class KinematicsNode(Node):
             "rejected_cmd_vel": self._warnings.counts.get("cmd_vel", 0),
             "rejected_joint_states": self._warnings.counts.get("joint_states", 0),
             "joint_states_received": self._beta is not None,
-            "joint_states_stale": self._beta_stale,
+            "joint_states_stale": self._beta_watchdog.tripped,
             "command_received": self._cmd is not None,
             "command_age_s": float("nan")
             if self._cmd is None
             else 0.0
             if self._cmd_pending
-            else (now.nanoseconds - self._cmd_time_ns) * 1e-9,
-            "timed_out": self._timed_out,
+            else self._cmd_watchdog.age_ns(now.nanoseconds) * 1e-9,
+            "timed_out": self._cmd_watchdog.tripped,
             "limit_scale": self._last.scale if self._last is not None else 1.0,
             "limiting": self._last.limiting if self._last is not None else "none",
             **self._limits,
         }
         if self._beta is None:
             level, text = WARN, "waiting for joint_states: zero setpoints"
-        elif self._beta_stale:
+        elif self._beta_watchdog.tripped:
             level, text = WARN, "joint_states stale, waiting for them: zero setpoints"
         elif rejected > self._reported_rejections:
             level, text = WARN, f"{rejected - self._reported_rejections} message(s) rejected"
-        elif self._timed_out:
+        elif self._cmd_watchdog.tripped:
             level, text = OK, "cmd_vel timed out: stopped"
         else:
             level, text = OK, "following cmd_vel"

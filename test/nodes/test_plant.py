@@ -480,16 +480,13 @@ def test_real_time_pacing_never_runs_ahead_of_the_wall_clock(ros_context, execut
 
 
 class _FakeSteady:
-    """Stands in for the plant's steady clock: ``now()`` returns the time set by the test."""
+    """Stands in for the plant's steady clock: returns the time set by the test, ns."""
 
     def __init__(self):
         self.ns = 0
 
-    def now(self):
-        class _T:
-            nanoseconds = self.ns
-
-        return _T()
+    def __call__(self):
+        return self.ns
 
 
 def test_real_time_schedule_is_the_timer_grid_and_only_a_missed_grid_point_is_an_overrun(
@@ -497,20 +494,21 @@ def test_real_time_schedule_is_the_timer_grid_and_only_a_missed_grid_point_is_an
 ):
     """The schedule follows the timer's grid (from its start), not the first call's lateness.
 
-    The timer is driven by hand with a fake steady clock (the node is not spun), so the test
-    states times exactly: grid points every 10 ms from the anchor.
+    The node gets a fake steady clock (``steady_ns``, read at 0 when the timer starts: the
+    grid's anchor) and its timer callback is driven by hand (the node is not spun), so the
+    test states times exactly: grid points every 10 ms from the anchor. The schedule alone is
+    tested in test/pacing/test_schedule.py.
     """
-    plant = PlantNode(context=ros_context, parameter_overrides=_params({"real_time_factor": 1.0}))
+    clock = _FakeSteady()
+    plant = PlantNode(context=ros_context, steady_ns=clock,
+                      parameter_overrides=_params({"real_time_factor": 1.0}))
     try:
-        clock = _FakeSteady()
-        plant._steady = clock
-        plant._timer_anchor_ns = 0
-        assert plant._wall_period_ns == 10_000_000
+        assert plant.schedule.wall_period_ns == 10_000_000
         ms = 1_000_000
 
         def call_at(t_ms):
             clock.ns = int(t_ms * ms)
-            plant._on_realtime_timer()
+            plant.run_due_periods()
             return plant.sim_time_ns // (10 * ms), plant.step_overruns
 
         # The first call comes 9 ms late after grid point 1: the schedule starts at that point.
@@ -543,7 +541,8 @@ def test_unsubscribed_outputs_are_not_built_and_a_late_subscriber_gets_them(
     joint_states = []
     listener.create_subscription(JointState, "joint_states", joint_states.append, 100)
     spin_until(executor, lambda: len(joint_states) > 20, 30.0, "joint_states")
-    assert plant._odom_msg is None and plant._traction_msg is None  # never built
+    outputs = plant.outputs
+    assert outputs["odom"].published == 0 and outputs["traction"].published == 0  # never built
 
     odom, traction = [], []
     listener.create_subscription(Odometry, "odom", odom.append, 100)
@@ -582,14 +581,14 @@ def test_without_a_template_the_plant_publishes_message_objects(
     """If the raw-publishing template cannot be built, the same outputs go out the slow way."""
     import rclpy
 
-    import omni_vehicle.nodes.plant as plant_module
+    import omni_vehicle.ros.outputs as outputs_module
 
     def refuse(*args, **kwargs):
         raise ValueError("the JointState template does not round-trip")
 
-    monkeypatch.setattr(plant_module, "joint_state_template", refuse)
+    monkeypatch.setattr(outputs_module, "joint_state_template", refuse)
     plant = _plant(ros_context, executor)
-    assert plant._joint_cdr is None and plant._odom_cdr is None
+    assert not plant.outputs["joint_states"].raw and not plant.outputs["odom"].raw
     listener = rclpy.create_node("slow_path_listener", context=ros_context)
     executor.add_node(listener)
     joint_states, odom = [], []

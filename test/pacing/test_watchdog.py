@@ -60,3 +60,4 @@ def test_pacing_does_not_import_rclpy():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == 0, proc.stderr
+
