@@ -340,11 +340,8 @@ class PlantNode(Node):
         except MessageError as exc:
             self._warnings.warn("external_wrench", f"external_wrench rejected: {exc}")
             return
-        if frame_id in ("", self._config.base_frame_id):
-            frame = "body"
-        elif frame_id == self._config.odom_frame_id:
-            frame = "world"
-        else:
+        frame = self._config.wrench_axes(frame_id)
+        if frame is None:
             self._warnings.warn(
                 "external_wrench",
                 f"external_wrench rejected: frame_id {frame_id!r} is neither "

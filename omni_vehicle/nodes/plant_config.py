@@ -192,6 +192,13 @@ class PlantConfig:
                 f"got {self.odom_frame_id!r} and {self.base_frame_id!r}"
             )
 
+    def wrench_axes(self, frame_id: str) -> str | None:
+        """Axes of an ``external_wrench`` stamped ``frame_id``: ``body`` ('' or
+        ``base_frame_id``), ``world`` (``odom_frame_id``), or None (another frame: rejected)."""
+        if frame_id in ("", self.base_frame_id):
+            return "body"
+        return "world" if frame_id == self.odom_frame_id else None
+
     @property
     def steps_per_period(self) -> int:
         """Fixed steps per control period."""
