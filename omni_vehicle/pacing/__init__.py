@@ -14,6 +14,8 @@ here imports rclpy.
 - :class:`RateMeter`: the measured real-time factor over a wall-clock window.
 - :class:`ControlLoop`: a model simulator advanced in control periods under the plant's
   command policy (lockstep gate or watchdog, brake on a model failure).
+- :func:`~omni_vehicle.pacing.realtime.request_fifo_priority`: SCHED_FIFO for a real-time
+  node's threads.
 """
 
 from omni_vehicle.pacing.handshake import AnswerSync, LockstepGate, SyncAction
