@@ -40,22 +40,23 @@ from omni_vehicle.control.limiter import effective_limits, limit_command
 from omni_vehicle.interfaces import WHEEL_ODOM_TOPIC
 from omni_vehicle.model import InverseKinematics
 from omni_vehicle.pacing import CommandWatchdog
+from omni_vehicle.ros._cdr import joint_state_template, twist_from_cdr
 from omni_vehicle.ros.conversions import (
-    OK,
-    WARN,
     JointLayout,
     MessageError,
     array_to_twist,
     array_to_twist_stamped,
-    diagnostic_array,
-    diagnostic_status,
-    joint_state_template,
     ns_to_stamp,
     stamp_to_ns,
-    twist_from_cdr,
     twist_to_array,
 )
-from omni_vehicle.ros.diagnostics import ThrottledWarnings
+from omni_vehicle.ros.diagnostics import (
+    OK,
+    WARN,
+    ThrottledWarnings,
+    diagnostic_array,
+    diagnostic_status,
+)
 from omni_vehicle.ros.outputs import joint_state_output
 from omni_vehicle.ros.params import ConfigError, declare_config, load_node_vehicle, ros_param
 from omni_vehicle.ros.runner import run_node

@@ -215,13 +215,8 @@ def load_run(path: str | Path, topics: tuple[str, ...] | list[str] | None = None
     """
     from rclpy.serialization import deserialize_message
 
-    from omni_vehicle.ros.conversions import (
-        MessageError,
-        odometry_to_arrays,
-        status_level,
-        status_values,
-        twist_to_array,
-    )
+    from omni_vehicle.ros.conversions import MessageError, odometry_to_arrays, twist_to_array
+    from omni_vehicle.ros.diagnostics import status_level, status_values
 
     wanted = TOPICS if topics is None else tuple(topics)
     unknown = sorted(set(wanted) - set(TOPICS))

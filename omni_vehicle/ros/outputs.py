@@ -20,23 +20,23 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from omni_vehicle.interfaces import TRACTION_FIELDS, TRACTION_ROW_FIELDS, VEHICLE_STATUS_NAME
+from omni_vehicle.ros._cdr import CdrTemplate, joint_state_template, odometry_template
 from omni_vehicle.ros.conversions import (
-    ERROR,
-    OK,
-    WARN,
-    CdrTemplate,
     JointLayout,
-    diagnostic_array,
-    diagnostic_status,
     joint_order,
-    joint_state_template,
     ns_to_stamp,
     odometry_blocks,
     odometry_msg,
-    odometry_template,
     traction_msg,
 )
-from omni_vehicle.ros.diagnostics import traction_statuses
+from omni_vehicle.ros.diagnostics import (
+    ERROR,
+    OK,
+    WARN,
+    diagnostic_array,
+    diagnostic_status,
+    traction_statuses,
+)
 
 _UTILIZATION = TRACTION_FIELDS.index("traction_utilization")
 _SLIDING = TRACTION_ROW_FIELDS.index("sliding")

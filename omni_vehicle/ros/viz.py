@@ -24,7 +24,8 @@ from visualization_msgs.msg import Marker as MarkerMsg
 from visualization_msgs.msg import MarkerArray
 
 from omni_vehicle.interfaces import TRACTION_FIELDS
-from omni_vehicle.ros.conversions import MessageError, ns_to_stamp, twist_from_cdr
+from omni_vehicle.ros._cdr import twist_from_cdr
+from omni_vehicle.ros.conversions import MessageError, ns_to_stamp
 from omni_vehicle.viz.frames import static_transforms, vehicle_transforms
 from omni_vehicle.viz.scene import CommandedPath, scene_markers
 from omni_vehicle.viz.urdf import urdf_xml

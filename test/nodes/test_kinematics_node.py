@@ -17,10 +17,9 @@ from omni_vehicle.ros.conversions import (
     JointLayout,
     array_to_twist,
     array_to_twist_stamped,
-    status_level,
-    status_values,
     twist_to_array,
 )
+from omni_vehicle.ros.diagnostics import status_level, status_values
 from omni_vehicle.ros.params import ConfigError
 
 BETA = np.array([0.3, -0.5, 1.2, 2.8])

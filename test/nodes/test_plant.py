@@ -34,10 +34,9 @@ from omni_vehicle.ros.conversions import (
     array_to_wrench_stamped,
     odometry_to_arrays,
     stamp_to_ns,
-    status_level,
-    status_values,
     traction_from_msg,
 )
+from omni_vehicle.ros.diagnostics import status_level, status_values
 from omni_vehicle.ros.params import ConfigError
 
 FAST_PLANT = {"real_time_factor": 0.0, "publish_clock": True}
