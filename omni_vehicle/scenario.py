@@ -497,7 +497,8 @@ def config_dir_candidates() -> list[Path]:
     """Directories that may hold the package's shipped YAML, most specific first.
 
     The source tree's ``config/`` (editable installs, tests), then ``share/omni_vehicle/config``
-    under the interpreter prefix and every ``AMENT_PREFIX_PATH`` entry (colcon installs).
+    under the interpreter prefix and every ``AMENT_PREFIX_PATH`` entry (colcon installs; the
+    directories the ament index would name).
     """
     dirs = [Path(__file__).resolve().parents[1] / "config"]
     prefixes = [sys.prefix] + [
@@ -505,6 +506,19 @@ def config_dir_candidates() -> list[Path]:
     ]
     dirs += [Path(p) / "share" / "omni_vehicle" / "config" for p in prefixes]
     return dirs
+
+
+def shipped_config_file(name: str | os.PathLike) -> Path | None:
+    """The shipped config file called ``name`` (its last component), or None if none ships.
+
+    The one rule by which every shipped file is found (vehicle, scenario, surface): the first
+    of :func:`config_dir_candidates` that holds it.
+    """
+    base = Path(name).name
+    for d in config_dir_candidates():
+        if (d / base).is_file():
+            return d / base
+    return None
 
 
 def shipped_or_given(path: str | os.PathLike) -> Path:
@@ -516,10 +530,7 @@ def shipped_or_given(path: str | os.PathLike) -> Path:
     p = Path(path)
     if p.is_file():
         return p
-    for d in config_dir_candidates():
-        if (d / p.name).is_file():
-            return d / p.name
-    return p
+    return shipped_config_file(p) or p
 
 
 def default_scenario_path() -> Path:
@@ -530,11 +541,8 @@ def default_scenario_path() -> Path:
     ValueError
         When no candidate directory holds it (names the directories searched).
     """
-    candidates = config_dir_candidates()
-    for d in candidates:
-        p = d / DEFAULT_SCENARIO_FILE
-        if p.is_file():
-            return p
-    raise ValueError(
-        f"default scenario {DEFAULT_SCENARIO_FILE} not found in {[str(d) for d in candidates]}"
-    )
+    path = shipped_config_file(DEFAULT_SCENARIO_FILE)
+    if path is not None:
+        return path
+    candidates = [str(d) for d in config_dir_candidates()]
+    raise ValueError(f"default scenario {DEFAULT_SCENARIO_FILE} not found in {candidates}")

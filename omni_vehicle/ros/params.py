@@ -12,9 +12,10 @@ declared too: descriptions come from their numpydoc docstring, units from the na
 Floating-point parameters accept integers (``-p rate_hz:=100``); a wrong type or an out-of-range
 value fails at start-up, not at the first message.
 
-Also here: the ``vehicle_file`` parameter's default (the installed
-``share/omni_vehicle/config/navy_vehicle.yaml``, else the repository's ``config/``) and the loader
-that turns it into a model ``Vehicle``.
+The ``vehicle_file`` parameter's default and the loaders that turn it (or ``vehicle.*``
+parameters) into a model ``Vehicle`` are in :mod:`omni_vehicle.ros.vehicle_params`, re-exported
+here. The README's parameter tables are generated from these declarations
+(:mod:`omni_vehicle.ros.param_tables`).
 """
 
 from __future__ import annotations
@@ -24,7 +25,6 @@ import math
 import re
 import typing
 from collections.abc import Callable
-from pathlib import Path
 
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -33,13 +33,20 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.parameter import Parameter
+
+from omni_vehicle.ros.errors import ConfigError
+from omni_vehicle.ros.vehicle_params import (  # noqa: F401 - re-exported: nodes import them here
+    DEFAULT_VEHICLE_FILE_NAME,
+    VEHICLE_PARAMETER_PREFIX,
+    default_vehicle_file,
+    load_node_vehicle,
+    load_vehicle_param,
+    vehicle_parameter_section,
+)
 
 #: Key of the ROS metadata in ``dataclasses.field(metadata=...)``.
 ROS_METADATA = "ros"
-
-#: Package whose share directory holds the installed config files.
-PACKAGE = "omni_vehicle"
-DEFAULT_VEHICLE_FILE_NAME = "navy_vehicle.yaml"
 
 _UNIT_SUFFIXES = (
     ("_Nms_per_rad", "N m s/rad"),
@@ -59,10 +66,6 @@ _UNIT_SUFFIXES = (
     ("_m", "m"),
     ("_s", "s"),
 )
-
-
-class ConfigError(ValueError):
-    """Invalid node configuration; the message says which parameter and how to fix it."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -90,6 +93,19 @@ class ParamSpec:
     high: float | None = None
     read_only: bool = True
     choices: tuple[str, ...] = ()
+
+
+#: Key marking a field that is not a ROS parameter (see :func:`derived`).
+DERIVED_METADATA = "ros_derived"
+
+
+def derived(default):
+    """A dataclass field that is not a ROS parameter: the node sets it from other values.
+
+    E.g. the replay's ``follow_sim_time`` (``use_sim_time and not publish_clock``).
+    :func:`declare_config` and :func:`parameter_table` skip it.
+    """
+    return dataclasses.field(default=default, metadata={DERIVED_METADATA: True})
 
 
 def ros_param(
@@ -142,7 +158,7 @@ def _docstring_descriptions(cls: type) -> dict[str, str]:
 
 
 def _kind(annotation, default) -> str:
-    """One of ``bool``, ``int``, ``float``, ``str``, ``floats`` (a tuple of numbers)."""
+    """One of ``bool``, ``int``, ``float``, ``str``, ``floats`` / ``strs`` (tuples)."""
     if annotation in (bool,) or isinstance(default, bool):
         return "bool"
     if annotation is int or (annotation is None and isinstance(default, int)):
@@ -153,6 +169,9 @@ def _kind(annotation, default) -> str:
         return "str"
     origin = typing.get_origin(annotation)
     if origin in (tuple, list) or isinstance(default, tuple | list):
+        args = [a for a in typing.get_args(annotation) if a is not Ellipsis]
+        if args == [str] or (default and all(isinstance(v, str) for v in default)):
+            return "strs"
         return "floats"
     if isinstance(default, int):
         return "int"
@@ -183,7 +202,7 @@ def _entries(config_cls: type, prefix: str) -> list[_Entry]:
     docs = _docstring_descriptions(config_cls)
     entries = []
     for f in dataclasses.fields(config_cls):
-        if not f.init:
+        if not f.init or f.metadata.get(DERIVED_METADATA):
             continue
         default = _field_default(f)
         spec = f.metadata.get(ROS_METADATA)
@@ -222,6 +241,8 @@ def _descriptor(entry: _Entry) -> ParameterDescriptor:
     elif entry.kind == "floats":
         desc.dynamic_typing = True
         desc.additional_constraints = "list of numbers"
+    elif entry.kind == "strs":
+        desc.additional_constraints = "list of strings"
     elif entry.kind == "int" and (spec.low is not None or spec.high is not None):
         low = -(2**63) if spec.low is None else int(spec.low)
         high = 2**63 - 1 if spec.high is None else int(spec.high)
@@ -232,6 +253,9 @@ def _descriptor(entry: _Entry) -> ParameterDescriptor:
 
 
 def _ros_default(entry: _Entry):
+    if entry.kind == "strs":
+        # An empty list has no ROS type of its own: declare the type (value unset).
+        return list(entry.default) if entry.default else Parameter.Type.STRING_ARRAY
     if entry.kind == "floats":
         return [float(v) for v in entry.default]
     if entry.kind == "float":
@@ -254,6 +278,10 @@ def _convert(entry: _Entry, value):
         if any(isinstance(v, bool) or not isinstance(v, int | float) for v in seq):
             raise ConfigError(_bad(entry, value, "must be a list of numbers"))
         return tuple(float(v) for v in seq)
+    if kind == "strs":
+        if isinstance(value, str) or not all(isinstance(v, str) for v in value):
+            raise ConfigError(_bad(entry, value, "must be a list of strings"))
+        return tuple(value)
     if kind == "str" and entry.spec.choices and value not in entry.spec.choices:
         raise ConfigError(_bad(entry, value, "must be one of " + ", ".join(entry.spec.choices)))
     return value
@@ -335,7 +363,8 @@ def declare_config(
         config = config_cls(**values)
     except (ValueError, TypeError) as exc:
         where = f" (parameters under {prefix!r})" if prefix else ""
-        raise ConfigError(f"invalid configuration{where}: {exc}." + hint) from None
+        # The dataclass's own message first: it names the field, the value and the rule.
+        raise ConfigError(f"{exc}{where}." + hint) from None
 
     if on_change is not None:
         by_name = {e.name: e for e in entries}
@@ -384,121 +413,3 @@ def parameter_table(config_cls: type, prefix: str = "") -> list[dict[str, str]]:
             }
         )
     return rows
-
-
-# --------------------------------------------------------------------------------------------
-# vehicle file
-# --------------------------------------------------------------------------------------------
-def default_vehicle_file() -> Path:
-    """The shipped vehicle description.
-
-    ``share/omni_vehicle/config/navy_vehicle.yaml`` when the package is installed with colcon
-    (found through the ament index), else ``config/navy_vehicle.yaml`` of this source tree.
-    """
-    try:
-        from ament_index_python.packages import (
-            PackageNotFoundError,
-            get_package_share_directory,
-        )
-
-        try:
-            share = Path(get_package_share_directory(PACKAGE))
-            candidate = share / "config" / DEFAULT_VEHICLE_FILE_NAME
-            if candidate.is_file():
-                return candidate
-        except (PackageNotFoundError, ValueError, LookupError, OSError):
-            pass
-    except ImportError:  # pragma: no cover - ament_index_python ships with rclpy
-        pass
-    return Path(__file__).resolve().parents[2] / "config" / DEFAULT_VEHICLE_FILE_NAME
-
-
-def load_vehicle_param(vehicle_file: str):
-    """The model ``Vehicle`` named by a ``vehicle_file`` parameter ("" = the shipped default).
-
-    Raises
-    ------
-    ConfigError
-        File missing or its ``vehicle`` section invalid, with the path and the model's message.
-    """
-    from omni_vehicle.model import load_vehicle
-
-    path = Path(vehicle_file).expanduser() if vehicle_file else default_vehicle_file()
-    if not path.is_file():
-        raise ConfigError(
-            f"parameter 'vehicle_file' = {vehicle_file!r}: no such file {str(path)!r}. Give the "
-            "path of a YAML file with a `vehicle` section (or '' for the shipped "
-            f"{DEFAULT_VEHICLE_FILE_NAME})."
-        )
-    try:
-        return load_vehicle(path)
-    except (ValueError, TypeError, KeyError, OSError) as exc:
-        raise ConfigError(
-            f"parameter 'vehicle_file' = {str(path)!r} is not a valid vehicle description: {exc}"
-        ) from None
-
-
-#: Prefix of the vehicle description given as ROS parameters (``--params-file
-#: config/navy_vehicle.yaml``: ``vehicle.chassis_mass_kg``, ``vehicle.pods.defaults.offset_m``).
-VEHICLE_PARAMETER_PREFIX = "vehicle."
-
-
-def vehicle_parameter_section(node) -> dict | None:
-    """The ``vehicle`` section given to ``node`` as parameters, as a nested dict (or None).
-
-    rclpy keeps the values of ``--params-file`` / ``-p`` for parameters a node has not
-    declared in ``Node._parameter_overrides``; the vehicle's nested keys are read from there.
-    """
-    overrides = getattr(node, "_parameter_overrides", None) or {}
-    section: dict = {}
-    for name, param in overrides.items():
-        if not name.startswith(VEHICLE_PARAMETER_PREFIX):
-            continue
-        parts = name[len(VEHICLE_PARAMETER_PREFIX) :].split(".")
-        where = section
-        for part in parts[:-1]:
-            where = where.setdefault(part, {})
-        value = param.value
-        where[parts[-1]] = list(value) if isinstance(value, list | tuple) else value
-    return section or None
-
-
-def load_node_vehicle(node, vehicle_file: str):
-    """The vehicle of a node: its ``vehicle.*`` parameters if given, else ``vehicle_file``.
-
-    A ``vehicle`` section passed as parameters (``--params-file config/navy_vehicle.yaml``, as
-    that file's header says) takes precedence over ``vehicle_file``; its keys are declared as
-    read-only parameters so ``ros2 param list`` shows what is simulated.
-
-    Raises
-    ------
-    ConfigError
-        The section or the file is not a valid vehicle (the model's message names the key).
-    """
-    from rcl_interfaces.msg import ParameterDescriptor as _Descriptor
-
-    from omni_vehicle.model import Vehicle
-
-    section = vehicle_parameter_section(node)
-    if section is None:
-        return load_vehicle_param(vehicle_file)
-    try:
-        vehicle = Vehicle.from_dict(section)
-    except (ValueError, TypeError, KeyError) as exc:
-        raise ConfigError(
-            f"the vehicle parameters (vehicle.* from the parameters file) are invalid: {exc}. "
-            "Fix the `vehicle` section of the file given with --params-file."
-        ) from None
-    if vehicle_file:
-        node.get_logger().warning(
-            f"vehicle_file {vehicle_file!r} ignored: the vehicle.* parameters describe the vehicle"
-        )
-    descriptor = _Descriptor(
-        description="Vehicle description (the `vehicle` section of the parameters file).",
-        read_only=True,
-        dynamic_typing=True,
-    )
-    for name, param in node._parameter_overrides.items():
-        if name.startswith(VEHICLE_PARAMETER_PREFIX) and not node.has_parameter(name):
-            node.declare_parameter(name, param.value, descriptor)
-    return vehicle
