@@ -26,16 +26,13 @@ Scenarios without world-frame translations never subscribe to ``odom``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 
-import rclpy
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.duration import Duration
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.task import Future
@@ -55,113 +52,76 @@ from omni_vehicle.ros.conversions import (
     array_to_twist_stamped,
     odometry_pose_from_cdr,
 )
+from omni_vehicle.ros.params import declare_config, ros_param
+from omni_vehicle.ros.runner import run_node
 from omni_vehicle.scenario import Scenario, default_scenario_path, load_scenario
 
 
-def _float_range(low: float, high: float) -> list[FloatingPointRange]:
-    return [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
+@dataclasses.dataclass(frozen=True)
+class ManeuverConfig:
+    """The maneuver's parameters, validated (declared through ``ros.params.declare_config``)."""
 
-
-#: name -> (default, descriptor). Declared in one place (:meth:`ManeuverNode._declare`).
-PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
-    "scenario_file": (
+    scenario_file: str = ros_param(
         "",
-        ParameterDescriptor(
-            type=ParameterType.PARAMETER_STRING,
-            description="Scenario YAML file (layout: omni_vehicle/scenario.py). Empty: the "
-            "shipped Fig. 14 manoeuvre config/maneuver_fig14.yaml. A wrong path or an invalid "
-            "segment stops the node at start-up with the offending field named.",
-            read_only=True,
-        ),
-    ),
-    "rate_hz": (
+        "Scenario YAML file (layout: omni_vehicle/scenario.py). Empty: the shipped Fig. 14 "
+        "manoeuvre config/maneuver_fig14.yaml. A wrong path or an invalid segment stops the "
+        "node at start-up with the offending field named.",
+    )
+    rate_hz: float = ros_param(
         100.0,
-        ParameterDescriptor(
-            type=ParameterType.PARAMETER_DOUBLE,
-            description="cmd_vel publication rate, Hz (node clock). Too low makes the blends "
-            "steppy and delays the start; the kinematics node holds the last command between.",
-            floating_point_range=_float_range(1.0, 1000.0),
-            read_only=True,
-        ),
-    ),
-    "cmd_vel_stamped": (
+        "cmd_vel publication rate (node clock). Too low makes the blends steppy and delays the "
+        "start; the kinematics node holds the last command between.",
+        unit="Hz", low=1.0, high=1000.0,
+    )
+    cmd_vel_stamped: bool = ros_param(
         False,
-        ParameterDescriptor(
-            type=ParameterType.PARAMETER_BOOL,
-            description="Publish geometry_msgs/TwistStamped instead of Twist. Must match the "
-            "kinematics node's cmd_vel_stamped, or the command is never received.",
-            read_only=True,
-        ),
-    ),
-    "frame_id": (
-        "base_link",
-        ParameterDescriptor(
-            type=ParameterType.PARAMETER_STRING,
-            description="header.frame_id of TwistStamped commands (body frame, REP 105).",
-            read_only=True,
-        ),
-    ),
-    "heading_source": (
+        "Publish geometry_msgs/TwistStamped instead of Twist. Must match the kinematics node's "
+        "cmd_vel_stamped, or the command is never received.",
+    )
+    frame_id: str = ros_param(
+        "base_link", "header.frame_id of TwistStamped commands (body frame, REP 105).",
+    )
+    heading_source: str = ros_param(
         "auto",
-        ParameterDescriptor(
-            type=ParameterType.PARAMETER_STRING,
-            description="Heading used to rotate world-frame segments into body axes: odom | "
-            "open_loop | auto (odom once received, else open loop). With open_loop a heading "
-            "error of the vehicle turns the world-frame path by that error.",
-            read_only=True,
-        ),
-    ),
-    "odom_timeout_s": (
+        "Heading used to rotate world-frame segments into body axes: odom, open_loop or auto "
+        "(odom once received, else open loop). With open_loop a heading error of the vehicle "
+        "turns the world-frame path by that error.",
+    )
+    odom_timeout_s: float = ros_param(
         0.5,
-        ParameterDescriptor(
-            type=ParameterType.PARAMETER_DOUBLE,
-            description="Age after which an odom heading is stale and the open-loop heading is "
-            "used instead, s (node clock). Too small flips between the two on a busy system.",
-            floating_point_range=_float_range(0.0, 60.0),
-            read_only=True,
-        ),
-    ),
-    "start_delay_s": (
+        "Age (node clock) after which an odom heading is stale and the open-loop heading is "
+        "used instead. Too small flips between the two on a busy system.",
+        unit="s", low=0.0, high=60.0,
+    )
+    start_delay_s: float = ros_param(
         0.0,
-        ParameterDescriptor(
-            type=ParameterType.PARAMETER_DOUBLE,
-            description="Zero twist published for this long after the clock starts, before "
-            "the scenario, s: time for subscribers to connect.",
-            floating_point_range=_float_range(0.0, 3600.0),
-            read_only=True,
-        ),
-    ),
-    "hold_s": (
+        "Zero twist published for this long after the clock starts, before the scenario: time "
+        "for subscribers to connect.",
+        unit="s", low=0.0, high=3600.0,
+    )
+    hold_s: float = ros_param(
         0.5,
-        ParameterDescriptor(
-            type=ParameterType.PARAMETER_DOUBLE,
-            description="Zero twist published after the last segment before the node reports "
-            "done, s: lets the vehicle settle into the recording.",
-            floating_point_range=_float_range(0.0, 3600.0),
-            read_only=True,
-        ),
-    ),
-    "wait_for_subscribers": (
+        "Zero twist published after the last segment before the node reports done: lets the "
+        "vehicle settle into the recording.",
+        unit="s", low=0.0, high=3600.0,
+    )
+    wait_for_subscribers: int = ros_param(
         0,
-        ParameterDescriptor(
-            type=ParameterType.PARAMETER_INTEGER,
-            description="The scenario clock starts only once cmd_vel has at least this many "
-            "matched subscriptions (zero twist until then, said once): across processes DDS "
-            "discovery can take longer than start_delay_s, and a scenario started before the "
-            "controller hears it loses its first segment. 0 = start with the clock.",
-            integer_range=[IntegerRange(from_value=0, to_value=100, step=1)],
-            read_only=True,
-        ),
-    ),
-    "exit_when_done": (
-        True,
-        ParameterDescriptor(
-            type=ParameterType.PARAMETER_BOOL,
-            description="main() returns 0 once done; false keeps publishing zero until stopped.",
-            read_only=True,
-        ),
-    ),
-}
+        "The scenario clock starts only once cmd_vel has at least this many matched "
+        "subscriptions (zero twist until then, said once): across processes DDS discovery can "
+        "take longer than start_delay_s, and a scenario started before the controller hears it "
+        "loses its first segment. 0 = start with the clock.",
+        low=0, high=100,
+    )
+    exit_when_done: bool = ros_param(
+        True, "main() returns 0 once done; false keeps publishing zero until stopped.",
+    )
+
+    def __post_init__(self) -> None:
+        if self.heading_source not in HEADING_SOURCES:
+            raise ValueError(
+                f"heading_source must be one of {HEADING_SOURCES}, got {self.heading_source!r}"
+            )
 
 
 class ManeuverNode(Node):
@@ -184,27 +144,23 @@ class ManeuverNode(Node):
 
     def __init__(self, scenario: Scenario | None = None, node_name: str = "maneuver", **kwargs):
         super().__init__(node_name, **kwargs)
-        p = self._declare()
-        if p["heading_source"] not in HEADING_SOURCES:
-            raise ValueError(
-                f"heading_source must be one of {HEADING_SOURCES}, got {p['heading_source']!r}"
-            )
+        self.config = p = declare_config(self, ManeuverConfig)
         if scenario is None:
-            path = p["scenario_file"] or str(default_scenario_path())
+            path = p.scenario_file or str(default_scenario_path())
             scenario = load_scenario(path)
             self.get_logger().info(f"scenario {scenario.name!r} from {path}")
         self.scenario: Scenario = scenario
-        self._stamped = bool(p["cmd_vel_stamped"])
-        self._frame_id = str(p["frame_id"])
-        self._heading_source = str(p["heading_source"])
+        self._stamped = bool(p.cmd_vel_stamped)
+        self._frame_id = str(p.frame_id)
+        self._heading_source = str(p.heading_source)
         # the heading logic has one owner, shared with the offline runner (control.heading)
         self._headings = ScenarioHeading(
-            scenario, self._heading_source, int(p["odom_timeout_s"] * 1e9)
+            scenario, self._heading_source, int(p.odom_timeout_s * 1e9)
         )
-        self._start_delay_s = float(p["start_delay_s"])
-        self._hold_s = float(p["hold_s"])
-        self.exit_when_done = bool(p["exit_when_done"])
-        self._wait_for_subscribers = int(p["wait_for_subscribers"])
+        self._start_delay_s = float(p.start_delay_s)
+        self._hold_s = float(p.hold_s)
+        self.exit_when_done = bool(p.exit_when_done)
+        self._wait_for_subscribers = int(p.wait_for_subscribers)
         self._said_waiting = False
 
         self._t0: Time | None = None  # clock time of scenario t = -start_delay_s
@@ -220,22 +176,12 @@ class ManeuverNode(Node):
             self._odom_sub = self.create_subscription(
                 Odometry, "odom", self._on_odom, QoSProfile(depth=10), raw=True
             )
-        self._timer = self.create_timer(1.0 / float(p["rate_hz"]), self._on_timer)
+        self._timer = self.create_timer(1.0 / float(p.rate_hz), self._on_timer)
         self.get_logger().info(
             f"{len(scenario.segments)} segments, {scenario.duration_s:.1f} s, peak "
             f"{scenario.peak_speed_mps:.3f} m/s and {scenario.peak_yaw_rate_rad_s:.3f} rad/s, "
-            f"heading {self._heading_source}, {float(p['rate_hz']):g} Hz"
+            f"heading {self._heading_source}, {float(p.rate_hz):g} Hz"
         )
-
-    # ------------------------------------------------------------------ parameters
-    def _declare(self) -> dict:
-        values = {}
-        for name, (default, descriptor) in PARAMETERS.items():
-            try:
-                values[name] = self.declare_parameter(name, default, descriptor).value
-            except ParameterException as exc:  # out of range / wrong type: say what to fix
-                raise ValueError(f"parameter {name}: {exc}") from None
-        return values
 
     # ------------------------------------------------------------------ state for the demo
     @property
@@ -345,28 +291,14 @@ class ManeuverNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the node; returns 0 when done (``exit_when_done``) or stopped, 2 on bad set-up."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = ManeuverNode()
-        except ValueError as exc:  # bad parameter or scenario: one line, status 2 (ros.runner)
-            print(f"[ERROR] maneuver: {exc}", file=sys.stderr, flush=True)
-            return 2
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        if node.exit_when_done:
-            while rclpy.ok() and not node.is_done:
-                executor.spin_once(timeout_sec=0.1)
-        else:
-            executor.spin()
-        return 0
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(
+        ManeuverNode,
+        args,
+        done=lambda node: node.done if node.exit_when_done else None,
+        executor="single",
+        start_errors=(ValueError,),  # a bad scenario file: the field named, one line
+        error_prefix="[ERROR] maneuver: ",
+    )
 
 
 if __name__ == "__main__":

@@ -32,81 +32,157 @@ Usage::
 
 from __future__ import annotations
 
-import bisect
-import importlib
+import dataclasses
 import re
-import signal
 import sys
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-import rclpy
-from rcl_interfaces.msg import (
-    FloatingPointRange,
-    IntegerRange,
-    ParameterDescriptor,
-    ParameterType,
-)
 from rclpy.clock import Clock, ClockType
-from rclpy.duration import Duration
 from rclpy.exceptions import NameValidationException, ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
-from rclpy.qos import (
-    DurabilityPolicy,
-    HistoryPolicy,
-    QoSProfile,
-    ReliabilityPolicy,
-)
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
-from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
 
-from omni_vehicle.bag import BagError, BagWriter, qos_profile, type_description_hash
+from omni_vehicle.bag import BagError, BagWriter, type_description_hash
 from omni_vehicle.bag.batch import LogTimeBatch
 from omni_vehicle.bag.qos import adapt_request_to_offers
+from omni_vehicle.bag.receipt_clock import ReceiptClock
 from omni_vehicle.bag.snapshot import ErrorEpisodes, SnapshotBuffer
 from omni_vehicle.bag.topic_filter import TopicFilter, compile_regex
 from omni_vehicle.bag.writer import COMPRESSIONS, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD_S
 from omni_vehicle.ros.conversions import MessageError, clock_ns_from_cdr
+from omni_vehicle.ros.msgtypes import import_message_type, type_hash_string
+from omni_vehicle.ros.params import declare_config, ros_param
+from omni_vehicle.ros.qos import qos_from_policies, qos_to_dict
+from omni_vehicle.ros.runner import run_node
+
+__all__ = [
+    "RecorderConfig",
+    "RecorderNode",
+    "import_message_type",  # re-exported: moved to omni_vehicle.ros.msgtypes
+    "main",
+    "qos_from_policies",  # re-exported: moved to omni_vehicle.ros.qos
+    "qos_to_dict",
+    "spin",
+]
 
 # Most queued messages taken in one subscription callback (see RecorderNode._drain_all).
 _DRAIN_LIMIT = 500
-# /clock receipts kept to date messages with (sim time at receipt, see RecorderNode._sim_at).
-_CLOCK_HISTORY_S = 30.0
-# Most messages held while waiting for the first /clock (then: logged at the node clock).
-_EARLY_LIMIT = 10000
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class RecorderConfig:
-    """The recorder's parameters, validated (see :func:`declare_recorder_parameters`)."""
+    """The recorder's parameters, validated (declared through ``ros.params.declare_config``).
 
-    topics: tuple[str, ...]
-    exclude: tuple[str, ...]
-    output: str
-    compression: str
-    chunk_size: int
-    flush_period_s: float
-    max_bagfile_size: int
-    max_bagfile_duration_s: float
-    discovery_period_s: float
-    qos_depth: int
-    fsync: bool
-    batch_period_s: float = 0.0
-    topics_regex: str = ""
-    exclude_regex: str = ""
-    start_paused: bool = False
-    snapshot_duration_s: float = 0.0
-    snapshot_on_error: bool = False
+    ``output`` "" is replaced by a new ``rosbag2_YYYY_MM_DD-HH_MM_SS`` name when the node starts.
+    """
+
+    topics: tuple[str, ...] = ros_param(
+        (),
+        "Topics to record (relative names resolve in the node namespace). Empty: every topic "
+        "in the graph, re-discovered every discovery_period_s. A misspelt name records nothing "
+        "for it (a warning lists topics still missing after 5 s).",
+    )
+    exclude: tuple[str, ...] = ros_param(
+        ("/rosout",),
+        "Topics never recorded when 'topics' is empty: names or regular expressions matching "
+        "the whole absolute name. Too broad a pattern silently drops topics.",
+    )
+    output: str = ros_param(
+        "",
+        "Bag directory to create (must not exist or be empty). Empty: a new "
+        "rosbag2_YYYY_MM_DD-HH_MM_SS folder in the working directory. An unwritable path stops "
+        "the recorder at start-up.",
+    )
+    compression: str = ros_param(
+        "zstd",
+        "MCAP chunk compression: zstd, lz4 or none. none makes bags ~3-10x larger; zstd costs "
+        "the most CPU.",
+    )
+    chunk_size: int = ros_param(
+        DEFAULT_CHUNK_SIZE,
+        "Bytes of uncompressed messages per MCAP chunk. Small chunks compress worse; a chunk is "
+        "also closed at every flush.",
+        unit="B", low=1024, high=2**31 - 1,
+    )
+    flush_period_s: float = ros_param(
+        DEFAULT_FLUSH_PERIOD_S,
+        "Time between flushes to the file: the most a crash (SIGKILL) can lose. Very short "
+        "periods make many small, poorly compressed chunks.",
+        unit="s", low=0.01, high=60.0,
+    )
+    max_bagfile_size: int = ros_param(
+        0,
+        "Bytes after which a new <name>_<n>.mcap file is started; 0 never splits. Too small a "
+        "value makes one file per flush.",
+        unit="B", low=0, high=2**62,
+    )
+    max_bagfile_duration_s: float = ros_param(
+        0.0,
+        "Log time after which a new file is started; 0 never splits.",
+        unit="s", low=0.0, high=1e9,
+    )
+    discovery_period_s: float = ros_param(
+        0.5,
+        "Time between polls of the graph for new topics and publishers. Messages published "
+        "before a topic is discovered are not recorded (except latched ones).",
+        unit="s", low=0.01, high=60.0,
+    )
+    qos_depth: int = ros_param(
+        10000,
+        "Subscription queue depth per topic (messages): how far the recorder may fall behind "
+        "before messages are dropped (10000 = 10 s of a 1 kHz topic). Too small loses "
+        "messages whenever the machine is busy.",
+        low=1, high=100000,
+    )
+    batch_period_s: float = ros_param(
+        0.005,
+        "Recorder process: time it waits after taking messages before it takes the next ones, "
+        "so a 1 kHz topic costs one wake-up per period instead of one per message (log times "
+        "are those of the DDS receipt either way). 0 wakes per message.",
+        unit="s", low=0.0, high=0.1,
+    )
+    topics_regex: str = ros_param(
+        "",
+        "Also record every topic whose absolute name matches this regular expression "
+        "(re.search, as ros2 bag record --regex); the graph is then polled every "
+        "discovery_period_s. An invalid expression stops the recorder at start-up.",
+    )
+    exclude_regex: str = ros_param(
+        "",
+        "Never record topics whose absolute name matches this regular expression (re.search, "
+        "as ros2 bag record --exclude-regex), whatever selected them. Too broad a pattern "
+        "silently drops topics.",
+    )
+    start_paused: bool = ros_param(
+        False, "Start paused: messages are dropped until ~/resume is called.",
+    )
+    snapshot_duration_s: float = ros_param(
+        0.0,
+        "Snapshot mode when > 0: keep only the last this many s of log time in memory and "
+        "write them as one bag file when ~/snapshot is called (or on ERROR with "
+        "snapshot_on_error). Memory grows with it (rate x message size x duration).",
+        unit="s", low=0.0, high=3600.0,
+    )
+    snapshot_on_error: bool = ros_param(
+        False,
+        "In snapshot mode, also take a snapshot whenever a suite diagnostics status (traction, "
+        "vehicle) on 'diagnostics' turns ERROR; 'diagnostics' is recorded then. Needs "
+        "snapshot_duration_s > 0.",
+    )
+    fsync: bool = ros_param(
+        False,
+        "Also fsync the file at every flush, so a power loss (not only a crash of the recorder) "
+        "loses at most flush_period_s. Costs disk I/O latency per flush.",
+    )
 
     def __post_init__(self) -> None:
         if self.compression not in COMPRESSIONS:
@@ -127,244 +203,19 @@ class RecorderConfig:
             raise ValueError("snapshot_on_error needs snapshot mode: set snapshot_duration_s > 0")
 
 
-def _descriptor(text: str, ptype: int, **kwargs: Any) -> ParameterDescriptor:
-    return ParameterDescriptor(description=text, type=ptype, read_only=True, **kwargs)
-
-
 def declare_recorder_parameters(node: Node) -> RecorderConfig:
-    """Declare every recorder parameter (with descriptor) and return them validated.
+    """Declare every recorder parameter (:func:`declare_config`); ``output`` "" gets a name.
 
     Raises
     ------
-    ValueError
+    omni_vehicle.ros.params.ConfigError
         If a value is invalid; the message names the parameter and the rule.
     """
-    string_array = ParameterType.PARAMETER_STRING_ARRAY
-    specs = {
-        "topics": (
-            Parameter.Type.STRING_ARRAY,
-            _descriptor(
-                "Topics to record (relative names resolve in the node namespace). Empty: every "
-                "topic in the graph, re-discovered every discovery_period_s. A misspelt name "
-                "records nothing for it (a warning lists topics still missing after 5 s).",
-                string_array,
-            ),
-        ),
-        "exclude": (
-            ["/rosout"],
-            _descriptor(
-                "Topics never recorded when 'topics' is empty: names or regular expressions "
-                "matching the whole absolute name. Too broad a pattern silently drops topics.",
-                string_array,
-            ),
-        ),
-        "output": (
-            "",
-            _descriptor(
-                "Bag directory to create (must not exist or be empty). Empty: a new "
-                "rosbag2_YYYY_MM_DD-HH_MM_SS folder in the working directory. An unwritable "
-                "path stops the recorder at start-up.",
-                ParameterType.PARAMETER_STRING,
-            ),
-        ),
-        "compression": (
-            "zstd",
-            _descriptor(
-                "MCAP chunk compression: zstd, lz4 or none. none makes bags ~3-10x larger; "
-                "zstd costs the most CPU.",
-                ParameterType.PARAMETER_STRING,
-            ),
-        ),
-        "chunk_size": (
-            DEFAULT_CHUNK_SIZE,
-            _descriptor(
-                "Bytes of uncompressed messages per MCAP chunk. Small chunks compress worse; "
-                "a chunk is also closed at every flush.",
-                ParameterType.PARAMETER_INTEGER,
-                integer_range=[IntegerRange(from_value=1024, to_value=2**31 - 1, step=1)],
-            ),
-        ),
-        "flush_period_s": (
-            DEFAULT_FLUSH_PERIOD_S,
-            _descriptor(
-                "s between flushes to the file: the most a crash (SIGKILL) can lose. Very "
-                "short periods make many small, poorly compressed chunks.",
-                ParameterType.PARAMETER_DOUBLE,
-                floating_point_range=[FloatingPointRange(from_value=0.01, to_value=60.0)],
-            ),
-        ),
-        "max_bagfile_size": (
-            0,
-            _descriptor(
-                "Bytes after which a new <name>_<n>.mcap file is started; 0 never splits. "
-                "Too small a value makes one file per flush.",
-                ParameterType.PARAMETER_INTEGER,
-                integer_range=[IntegerRange(from_value=0, to_value=2**62, step=1)],
-            ),
-        ),
-        "max_bagfile_duration_s": (
-            0.0,
-            _descriptor(
-                "s of log time after which a new file is started; 0 never splits.",
-                ParameterType.PARAMETER_DOUBLE,
-                floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e9)],
-            ),
-        ),
-        "discovery_period_s": (
-            0.5,
-            _descriptor(
-                "s between polls of the graph for new topics and publishers. Messages published "
-                "before a topic is discovered are not recorded (except latched ones).",
-                ParameterType.PARAMETER_DOUBLE,
-                floating_point_range=[FloatingPointRange(from_value=0.01, to_value=60.0)],
-            ),
-        ),
-        "qos_depth": (
-            10000,
-            _descriptor(
-                "Subscription queue depth per topic (messages): how far the recorder may fall "
-                "behind before messages are dropped (10000 = 10 s of a 1 kHz topic). Too small "
-                "loses messages whenever the machine is busy.",
-                ParameterType.PARAMETER_INTEGER,
-                integer_range=[IntegerRange(from_value=1, to_value=100000, step=1)],
-            ),
-        ),
-        "batch_period_s": (
-            0.005,
-            _descriptor(
-                "Recorder process: s it waits after taking messages before it takes the next "
-                "ones, so a 1 kHz topic costs one wake-up per period instead of one per message "
-                "(log times are those of the DDS receipt either way). 0 wakes per message.",
-                ParameterType.PARAMETER_DOUBLE,
-                floating_point_range=[FloatingPointRange(from_value=0.0, to_value=0.1)],
-            ),
-        ),
-        "topics_regex": (
-            "",
-            _descriptor(
-                "Also record every topic whose absolute name matches this regular expression "
-                "(re.search, as ros2 bag record --regex); the graph is then polled every "
-                "discovery_period_s. An invalid expression stops the recorder at start-up.",
-                ParameterType.PARAMETER_STRING,
-            ),
-        ),
-        "exclude_regex": (
-            "",
-            _descriptor(
-                "Never record topics whose absolute name matches this regular expression "
-                "(re.search, as ros2 bag record --exclude-regex), whatever selected them. Too "
-                "broad a pattern silently drops topics.",
-                ParameterType.PARAMETER_STRING,
-            ),
-        ),
-        "start_paused": (
-            False,
-            _descriptor(
-                "Start paused: messages are dropped until ~/resume is called.",
-                ParameterType.PARAMETER_BOOL,
-            ),
-        ),
-        "snapshot_duration_s": (
-            0.0,
-            _descriptor(
-                "Snapshot mode when > 0: keep only the last this many s of log time in memory "
-                "and write them as one bag file when ~/snapshot is called (or on ERROR with "
-                "snapshot_on_error). Memory grows with it (rate x message size x duration).",
-                ParameterType.PARAMETER_DOUBLE,
-                floating_point_range=[FloatingPointRange(from_value=0.0, to_value=3600.0)],
-            ),
-        ),
-        "snapshot_on_error": (
-            False,
-            _descriptor(
-                "In snapshot mode, also take a snapshot whenever a suite diagnostics status "
-                "(traction, vehicle) on 'diagnostics' turns ERROR; 'diagnostics' is recorded "
-                "then. Needs snapshot_duration_s > 0.",
-                ParameterType.PARAMETER_BOOL,
-            ),
-        ),
-        "fsync": (
-            False,
-            _descriptor(
-                "Also fsync the file at every flush, so a power loss (not only a crash of the "
-                "recorder) loses at most flush_period_s. Costs disk I/O latency per flush.",
-                ParameterType.PARAMETER_BOOL,
-            ),
-        ),
-    }
-    values: dict[str, Any] = {}
-    for name, (default, descriptor) in specs.items():
-        values[name] = node.declare_parameter(name, default, descriptor).value
-    output = values["output"] or datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
-    return RecorderConfig(
-        topics=tuple(values["topics"] or ()),
-        exclude=tuple(values["exclude"] or ()),
-        output=output,
-        compression=values["compression"],
-        chunk_size=int(values["chunk_size"]),
-        flush_period_s=float(values["flush_period_s"]),
-        max_bagfile_size=int(values["max_bagfile_size"]),
-        max_bagfile_duration_s=float(values["max_bagfile_duration_s"]),
-        discovery_period_s=float(values["discovery_period_s"]),
-        qos_depth=int(values["qos_depth"]),
-        fsync=bool(values["fsync"]),
-        batch_period_s=float(values["batch_period_s"]),
-        topics_regex=str(values["topics_regex"]),
-        exclude_regex=str(values["exclude_regex"]),
-        start_paused=bool(values["start_paused"]),
-        snapshot_duration_s=float(values["snapshot_duration_s"]),
-        snapshot_on_error=bool(values["snapshot_on_error"]),
-    )
-
-
-def _duration_dict(duration: Duration) -> dict[str, int]:
-    sec, nsec = divmod(int(duration.nanoseconds), 1_000_000_000)
-    return {"sec": sec, "nsec": nsec}
-
-
-def qos_to_dict(qos: QoSProfile) -> dict[str, Any]:
-    """An rclpy ``QoSProfile`` as the profile dict rosbag2 stores (:mod:`omni_vehicle.bag.qos`)."""
-    return qos_profile(
-        reliability=qos.reliability.name.lower(),
-        durability=qos.durability.name.lower(),
-        history=qos.history.name.lower(),
-        depth=qos.depth,
-        deadline=_duration_dict(qos.deadline),
-        lifespan=_duration_dict(qos.lifespan),
-        liveliness=qos.liveliness.name.lower(),
-        liveliness_lease_duration=_duration_dict(qos.liveliness_lease_duration),
-        avoid_ros_namespace_conventions=qos.avoid_ros_namespace_conventions,
-    )
-
-
-def qos_from_policies(policies: dict[str, str], depth: int) -> QoSProfile:
-    """A keep-last ``QoSProfile`` of ``depth`` with the given reliability and durability."""
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=depth,
-        reliability=ReliabilityPolicy[policies["reliability"].upper()],
-        durability=DurabilityPolicy[policies["durability"].upper()],
-    )
-
-
-def import_message_type(msgtype: str):
-    """The Python class of ``pkg/msg/Type``, or None if that package is not installed."""
-    parts = msgtype.split("/")
-    if len(parts) == 2:
-        parts = [parts[0], "msg", parts[1]]
-    if len(parts) != 3:
-        return None
-    try:
-        return getattr(importlib.import_module(f"{parts[0]}.{parts[1]}"), parts[2])
-    except (ImportError, AttributeError):
-        return None
-
-
-def _hash_string(type_hash: Any) -> str:
-    value = getattr(type_hash, "value", b"")
-    if getattr(type_hash, "version", 0) != 1 or not value:
-        return ""
-    return "RIHS01_" + bytes(value).hex()
+    config = declare_config(node, RecorderConfig)
+    if not config.output:
+        output = datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
+        config = dataclasses.replace(config, output=output)
+    return config
 
 
 class RecorderNode(Node):
@@ -443,12 +294,8 @@ class RecorderNode(Node):
         # Sim time: a message's log time is the sim time at its DDS receipt, the value of the
         # last /clock received before it (exact and repeatable, whatever the recorder's own
         # scheduling delay). The clock's receipts come from a raw subscription of our own.
-        self._clock_wall: list[int] = []  # DDS receive times (system clock, ns) of /clock
-        self._clock_sim: list[int] = []  # their values (sim time, ns)
-        self._clock_known_ns = 0  # every /clock received before this is in the lists
-        self._early: list = []  # (topic, data, publish time) received before any /clock
-        self._early_since: float | None = None
-        self._no_clock = False  # gave up waiting for a first /clock
+        # Holds (topic, data, publish time) received before any /clock (bag.receipt_clock).
+        self._receipts = ReceiptClock()
         self._clock_sub = None
         if self.get_clock().ros_time_is_active:
             self._clock_sub = self.create_subscription(
@@ -524,7 +371,7 @@ class RecorderNode(Node):
             self.get_logger().warning(f"not recording {name}: type {msgtype} is not installed")
             return
         profiles = [qos_to_dict(i.qos_profile) for i in infos]
-        type_hash = type_description_hash(msgtype) or _hash_string(infos[0].topic_type_hash)
+        type_hash = type_description_hash(msgtype) or type_hash_string(infos[0].topic_type_hash)
         try:
             self.writer.add_topic(name, msgtype, profiles, type_hash)
         except BagError as err:
@@ -560,7 +407,7 @@ class RecorderNode(Node):
                 log_time_ns = self._sim_at(topic, data, received_ns)
             publish_time_ns = info.get("source_timestamp") if isinstance(info, dict) else None
             if log_time_ns is None:  # before the first /clock: held until its value is known
-                self._early.append((topic, data, publish_time_ns))
+                self._receipts.hold((topic, data, publish_time_ns))
                 self._write_early_if_stale()
                 return
             self._batch.add(log_time_ns, received_ns or time.time_ns(),
@@ -585,19 +432,8 @@ class RecorderNode(Node):
             return
         if not received_ns:
             return
-        if not self._clock_wall or received_ns >= self._clock_wall[-1]:
-            self._clock_wall.append(received_ns)
-            self._clock_sim.append(sim_ns)
-            if self._early and len(self._clock_sim) == 1:
-                self._write_early(sim_ns)  # the messages held for the first clock
-        else:  # several clock publishers: keep receipt order
-            k = bisect.bisect_right(self._clock_wall, received_ns)
-            self._clock_wall.insert(k, received_ns)
-            self._clock_sim.insert(k, sim_ns)
-        horizon = received_ns - int(_CLOCK_HISTORY_S * 1e9)
-        if self._clock_wall[0] < horizon - int(_CLOCK_HISTORY_S * 1e9):
-            k = bisect.bisect_left(self._clock_wall, horizon)
-            del self._clock_wall[:k], self._clock_sim[:k]
+        if self._receipts.add(received_ns, sim_ns):
+            self._write_early(sim_ns)  # the messages held for the first clock
 
     def _drain_clock(self) -> None:
         """Take every queued /clock; afterwards all received before the call are known."""
@@ -615,7 +451,7 @@ class RecorderNode(Node):
         except Exception as err:  # noqa: BLE001 - rclpy internals changed: the executor takes
             self.get_logger().warning(f"/clock draining failed ({err})", throttle_duration_sec=5.0)
             return
-        self._clock_known_ns = started_ns
+        self._receipts.mark_known(started_ns)
 
     def _sim_at(self, topic: str, data: bytes, received_ns: int) -> int:
         """Sim time when DDS received a message: the last /clock received before it."""
@@ -624,23 +460,21 @@ class RecorderNode(Node):
                 return clock_ns_from_cdr(data)  # a recorded clock is logged at its own time
             except MessageError:
                 pass
-        if received_ns > self._clock_known_ns:
+        if self._receipts.needs_update(received_ns):
             self._drain_clock()  # a /clock may have arrived just before this message
-        k = bisect.bisect_right(self._clock_wall, received_ns)
-        if k > 0:
-            return self._clock_sim[k - 1]
         # Received before the first /clock the recorder saw: the recording's time starts with
         # its clock, so such messages are logged at that first clock; until it has arrived
         # they are held (None), so that the result never depends on when the recorder ran.
-        if self._clock_sim:
-            return self._clock_sim[0]
-        if self._clock_sub is None or self._no_clock:
+        sim_ns = self._receipts.sim_at(received_ns)
+        if sim_ns is not None:
+            return sim_ns
+        if self._clock_sub is None or self._receipts.gave_up:
             return self.get_clock().now().nanoseconds
         return None
 
     def _write_early(self, log_time_ns: int) -> None:
         """Write the messages held before the first /clock, at ``log_time_ns``."""
-        early, self._early = self._early, []
+        early = self._receipts.take_held()
         try:
             for topic, data, publish_time_ns in early:
                 self._store(topic, data, log_time_ns, publish_time_ns)
@@ -649,10 +483,7 @@ class RecorderNode(Node):
 
     def _write_early_if_stale(self) -> None:
         """No /clock for a while (none published?): stop holding, log at the node clock."""
-        if self._early_since is None:
-            self._early_since = time.monotonic()
-        if len(self._early) >= _EARLY_LIMIT or time.monotonic() - self._early_since > 1.0:
-            self._no_clock = True
+        if self._receipts.give_up_due():
             self.get_logger().warning(
                 "use_sim_time but no /clock received: logging messages at the node clock"
             )
@@ -825,7 +656,7 @@ class RecorderNode(Node):
 
     def _on_flush_timer(self) -> None:
         self._take_batch()
-        if self._early:
+        if self._receipts.held:
             self._write_early_if_stale()
         try:
             self.writer.flush_if_due()
@@ -872,7 +703,7 @@ class RecorderNode(Node):
         except Exception:  # noqa: BLE001 - the context may already be shut down
             pass
         try:
-            if self._early:  # no /clock came: keep them, at the node clock
+            if self._receipts.held:  # no /clock came: keep them, at the node clock
                 self._write_early(self.get_clock().now().nanoseconds)
             self.writer.close()
             self.get_logger().info(
@@ -915,41 +746,28 @@ def spin(executor, node: RecorderNode, should_stop: Callable[[], bool],
                 wake.wait(node.batch_period_s)
 
 
+def _spin_batches(executor, node: RecorderNode, stop: threading.Event) -> None:
+    """The runner's spin hook: :func:`spin`, its batch wait ended by the stop request."""
+    spin(executor, node, stop.is_set, wake=stop)
+
+
 def main(args: list[str] | None = None) -> int:
     """Run the recorder until SIGINT/SIGTERM/shutdown or a write error; return the exit status.
 
     0 after a clean stop, 1 if recording stopped on a write error, 2 if it could not start
     (bad parameter or unwritable output); errors are one line on stderr.
     """
-    # SIGINT/SIGTERM only raise a flag: the callback being run finishes its write, then the
-    # loop below ends and the bag is closed. (rclpy's handlers would raise KeyboardInterrupt
-    # wherever the interpreter is, possibly in the middle of a write.)
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop_requested = threading.Event()
-    previous = {sig: signal.signal(sig, lambda signum, _frame: stop_requested.set())
-                for sig in (signal.SIGINT, signal.SIGTERM)}
-    node = None
-    status = 0
-    try:
-        node = RecorderNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        spin(executor, node, stop_requested.is_set, wake=stop_requested)
-        status = 1 if node.error else 0
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (BagError, ValueError, ParameterException, NameValidationException) as err:
-        print(f"recorder: error: {err}", file=sys.stderr)
-        status = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-            if node.error:
-                status = max(status, 1)
-        rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-    return status
+    # SIGINT/SIGTERM only raise a flag (ros.runner): the callback being run finishes its
+    # write, then the batch loop ends and destroying the node closes the bag.
+    return run_node(
+        RecorderNode,
+        args,
+        spin=_spin_batches,
+        exit_status=lambda node: 1 if node.error else 0,
+        executor="single",  # _drain_all takes from the subscription handles between waits
+        start_errors=(BagError, ValueError, ParameterException, NameValidationException),
+        error_prefix="recorder: error: ",
+    )
 
 
 if __name__ == "__main__":

@@ -54,35 +54,19 @@ exit status 2; a topic whose message type is not installed is skipped with a war
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import select
 import sys
 import time
-from dataclasses import dataclass
 from typing import Any
 
-import rclpy
 from builtin_interfaces.msg import Time as TimeMsg
-from rcl_interfaces.msg import (
-    FloatingPointRange,
-    IntegerRange,
-    ParameterDescriptor,
-    ParameterType,
-    SetParametersResult,
-)
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.duration import Duration
 from rclpy.exceptions import NameValidationException, ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import (
-    DurabilityPolicy,
-    HistoryPolicy,
-    LivelinessPolicy,
-    QoSProfile,
-    ReliabilityPolicy,
-)
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
@@ -94,35 +78,138 @@ from omni_vehicle.bag.qos import (
     load_qos_overrides,
     parse_qos_profiles,
 )
-from omni_vehicle.nodes.recorder import import_message_type, qos_from_policies
+from omni_vehicle.ros.msgtypes import import_message_type
+from omni_vehicle.ros.params import declare_config, derived, ros_param
+from omni_vehicle.ros.qos import qos_from_policies, qos_from_profile
+from omni_vehicle.ros.runner import run_node
+
+__all__ = [
+    "ReplayConfig",
+    "ReplayNode",
+    "main",
+    "qos_from_profile",  # re-exported: moved to omni_vehicle.ros.qos
+]
+
+#: s between the checks of the start deadlines while following a clock that may not run.
+_WATCHDOG_PERIOD_S = 0.5
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class ReplayConfig:
-    """The replay's parameters, validated (see :func:`declare_replay_parameters`).
+    """The replay's parameters, validated (declared through ``ros.params.declare_config``).
 
     ``follow_sim_time`` is not a parameter of its own: it is ``use_sim_time and not
     publish_clock``, the mode in which playback is paced by the node clock (module docstring).
     """
 
-    bag: str
-    rate: float
-    loop: bool
-    start_offset_s: float
-    topics: tuple[str, ...]
-    publish_clock: bool
-    clock_rate_hz: float
-    tick_period_s: float
-    qos_depth: int
-    follow_sim_time: bool = False
-    delay_s: float = 0.0
-    wait_for_subscribers: int = 0
-    wait_for_subscribers_timeout_s: float = 10.0
-    start_paused: bool = False
-    playback_duration_s: float = 0.0
-    playback_until_s: float = 0.0
-    qos_profile_overrides_path: str = ""
-    keyboard_controls: bool = True
+    bag: str = ros_param(
+        "",
+        "Bag directory or .mcap file to play. Required; a missing or corrupt bag stops the "
+        "node at start-up with one error line.",
+    )
+    rate: float = ros_param(
+        1.0,
+        "Playback speed factor (2.0: twice as fast), of wall time or, when following sim time, "
+        "of node-clock time. Wrong values make everything downstream run faster or slower than "
+        "recorded. Settable at run time: the timing follows the new rate from then on.",
+        low=0.001, high=1000.0, read_only=False,
+    )
+    loop: bool = ros_param(False, "Start again from the beginning after the last message.")
+    start_offset_s: float = ros_param(
+        0.0, "Bag time skipped at the start.", unit="s", low=0.0, high=1e9,
+    )
+    topics: tuple[str, ...] = ros_param(
+        (),
+        "Recorded topic names to play (as recorded, e.g. /cmd_vel); empty plays all. A name "
+        "not in the bag plays nothing for it (warning).",
+    )
+    publish_clock: bool = ros_param(
+        False,
+        "Publish /clock from bag time, so use_sim_time nodes run on bag time. false with "
+        "use_sim_time:=true: follow the graph's /clock instead of the wall clock; playback "
+        "time 0 (bag start + start_offset_s) is the first node-clock time > 0 seen at a tick, "
+        "so a bag recorded from a fresh lockstep plant's first /clock lines up with a fresh "
+        "plant (message logged at L goes out at node clock L). Wrong: the replay runs on a "
+        "clock the rest of the graph does not follow.",
+    )
+    clock_rate_hz: float = ros_param(
+        100.0,
+        "Rate of /clock messages with publish_clock. Low rates make sim-time timers coarse.",
+        unit="Hz", low=1.0, high=10000.0,
+    )
+    tick_period_s: float = ros_param(
+        0.001,
+        "Time between playback timer ticks (wall time; node-clock time when following sim "
+        "time): messages go out up to this late. Smaller costs CPU; following a /clock that "
+        "steps by less than this skips ticks.",
+        unit="s", low=0.0001, high=0.1,
+    )
+    qos_depth: int = ros_param(
+        100,
+        "Publisher queue depth (messages); too small loses messages to slow reliable "
+        "subscribers.",
+        low=1, high=100000,
+    )
+    delay_s: float = ros_param(
+        0.0,
+        "Time (wall, or node-clock when following sim time) between the start (after "
+        "wait_for_subscribers) and the first message.",
+        unit="s", low=0.0, high=3600.0,
+    )
+    wait_for_subscribers: int = ros_param(
+        0,
+        "Matched subscriptions every played topic needs before playback starts. 0: start at "
+        "once, and a subscriber not yet matched by discovery misses the first messages.",
+        low=0, high=1000,
+    )
+    wait_for_subscribers_timeout_s: float = ros_param(
+        10.0,
+        "Time to wait for wait_for_subscribers; then the replay stops with an error naming the "
+        "unmatched topics (nothing is played).",
+        unit="s", low=0.1, high=86400.0,
+    )
+    wait_for_clock_timeout_s: float = ros_param(
+        60.0,
+        "Following sim time: steady-clock time to wait for the graph's /clock to run; then "
+        "the replay stops with an error saying no /clock came (nothing is played). 0 waits "
+        "forever. Too short fails while a plant is still starting.",
+        unit="s", low=0.0, high=86400.0,
+    )
+    start_paused: bool = ros_param(
+        False,
+        "Start paused: ~/resume, ~/toggle_paused, ~/play_next or the space key start the "
+        "playback.",
+    )
+    seek_s: float = ros_param(
+        -1.0,
+        "Set at run time to jump to this many s of bag time after the bag start: playback "
+        "continues from the first message at or after it. A time beyond the last message is "
+        "refused (one error line, playback unchanged). -1: no seek.",
+        unit="s", low=-1.0, high=1e9, read_only=False,
+    )
+    playback_duration_s: float = ros_param(
+        0.0,
+        "Bag time played from the start (bag start + start_offset_s); 0: to the end.",
+        unit="s", low=0.0, high=1e9,
+    )
+    playback_until_s: float = ros_param(
+        0.0,
+        "Bag time (s since the epoch, as the bag's log times) after which nothing is played; "
+        "0: to the end. With playback_duration_s the earlier end wins.",
+        unit="s", low=0.0, high=1e10,
+    )
+    qos_profile_overrides_path: str = ros_param(
+        "",
+        "YAML file of QoS profiles per topic in rosbag2's --qos-profile-overrides-path format; "
+        "they replace the recorded offers. A malformed file stops the replay at start-up with "
+        "one error line.",
+    )
+    keyboard_controls: bool = ros_param(
+        True,
+        "When stdin is a terminal: space pauses/resumes, right arrow plays the next message, "
+        "up/down change the rate; one status line on stderr.",
+    )
+    follow_sim_time: bool = derived(False)
 
     def __post_init__(self) -> None:
         if not self.bag:
@@ -131,7 +218,8 @@ class ReplayConfig:
             raise ValueError(f"rate must be > 0, got {self.rate}")
         if not self.start_offset_s >= 0.0:
             raise ValueError(f"start_offset_s must be >= 0 s, got {self.start_offset_s}")
-        for name in ("delay_s", "playback_duration_s", "playback_until_s"):
+        for name in ("delay_s", "playback_duration_s", "playback_until_s",
+                     "wait_for_clock_timeout_s"):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"{name} must be >= 0 s, got {getattr(self, name)}")
         if self.wait_for_subscribers < 0:
@@ -142,141 +230,16 @@ class ReplayConfig:
 
 
 def declare_replay_parameters(node: Node) -> ReplayConfig:
-    """Declare every replay parameter (with descriptor) and return them validated.
+    """Declare every replay parameter (:func:`declare_config`) and return them validated.
 
     Raises
     ------
-    ValueError
+    omni_vehicle.ros.params.ConfigError
         If a value is invalid; the message names the parameter and the rule.
     """
-    def desc(text: str, ptype: int, read_only: bool = True, **kwargs: Any) -> ParameterDescriptor:
-        return ParameterDescriptor(description=text, type=ptype, read_only=read_only, **kwargs)
-
-    double, integer = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER
-    specs = {
-        "bag": ("", desc("Bag directory or .mcap file to play. Required; a missing or corrupt "
-                         "bag stops the node at start-up with one error line.",
-                         ParameterType.PARAMETER_STRING)),
-        "rate": (1.0, desc("Playback speed factor (2.0: twice as fast), of wall time or, when "
-                           "following sim time, of node-clock time. Wrong values make "
-                           "everything downstream run faster or slower than recorded. "
-                           "Settable at run time: the timing follows the new rate from then "
-                           "on.", double, read_only=False,
-                           floating_point_range=[FloatingPointRange(from_value=0.001,
-                                                                    to_value=1000.0)])),
-        "loop": (False, desc("Start again from the beginning after the last message.",
-                             ParameterType.PARAMETER_BOOL)),
-        "start_offset_s": (0.0, desc("s of bag time skipped at the start.", double,
-                                     floating_point_range=[FloatingPointRange(
-                                         from_value=0.0, to_value=1e9)])),
-        "topics": (Parameter.Type.STRING_ARRAY,
-                   desc("Recorded topic names to play (as recorded, e.g. /cmd_vel); empty "
-                        "plays all. A name not in the bag plays nothing for it (warning).",
-                        ParameterType.PARAMETER_STRING_ARRAY)),
-        "publish_clock": (False, desc(
-            "Publish /clock from bag time, so use_sim_time nodes run on bag time. false with "
-            "use_sim_time:=true: follow the graph's /clock instead of the wall clock; playback "
-            "time 0 (bag start + start_offset_s) is the first node-clock time > 0 seen at a "
-            "tick, so a bag recorded from a fresh lockstep plant's first /clock lines up with "
-            "a fresh plant (message logged at L goes out at node clock L). Wrong: the replay "
-            "runs on a clock the rest of the graph does not follow.",
-            ParameterType.PARAMETER_BOOL)),
-        "clock_rate_hz": (100.0, desc("Hz of /clock messages with publish_clock. Low rates "
-                                      "make sim-time timers coarse.", double,
-                                      floating_point_range=[FloatingPointRange(
-                                          from_value=1.0, to_value=10000.0)])),
-        "tick_period_s": (0.001, desc("s between playback timer ticks (wall time; node-clock "
-                                      "time when following sim time): messages go out up to "
-                                      "this late. Smaller costs CPU; following a /clock that "
-                                      "steps by less than this skips ticks.", double,
-                                      floating_point_range=[FloatingPointRange(
-                                          from_value=0.0001, to_value=0.1)])),
-        "qos_depth": (100, desc("Publisher queue depth (messages); too small loses messages "
-                                "to slow reliable subscribers.", integer,
-                                integer_range=[IntegerRange(from_value=1, to_value=100000,
-                                                            step=1)])),
-        "delay_s": (0.0, desc("s (wall, or node-clock when following sim time) between the "
-                              "start (after wait_for_subscribers) and the first message.",
-                              double, floating_point_range=[FloatingPointRange(
-                                  from_value=0.0, to_value=3600.0)])),
-        "wait_for_subscribers": (0, desc(
-            "Matched subscriptions every played topic needs before playback starts. 0: start "
-            "at once, and a subscriber not yet matched by discovery misses the first messages.",
-            integer, integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)])),
-        "wait_for_subscribers_timeout_s": (10.0, desc(
-            "s to wait for wait_for_subscribers; then the replay stops with an error naming the "
-            "unmatched topics (nothing is played).", double,
-            floating_point_range=[FloatingPointRange(from_value=0.1, to_value=86400.0)])),
-        "start_paused": (False, desc("Start paused: ~/resume, ~/toggle_paused, ~/play_next or "
-                                     "the space key start the playback.",
-                                     ParameterType.PARAMETER_BOOL)),
-        "seek_s": (-1.0, desc(
-            "Set at run time to jump to this many s of bag time after the bag start: playback "
-            "continues from the first message at or after it. A time beyond the last message "
-            "is refused (one error line, playback unchanged). -1: no seek.", double,
-            read_only=False,
-            floating_point_range=[FloatingPointRange(from_value=-1.0, to_value=1e9)])),
-        "playback_duration_s": (0.0, desc("s of bag time played from the start (bag start + "
-                                          "start_offset_s); 0: to the end.", double,
-                                          floating_point_range=[FloatingPointRange(
-                                              from_value=0.0, to_value=1e9)])),
-        "playback_until_s": (0.0, desc("Bag time (s since the epoch, as the bag's log times) "
-                                       "after which nothing is played; 0: to the end. With "
-                                       "playback_duration_s the earlier end wins.", double,
-                                       floating_point_range=[FloatingPointRange(
-                                           from_value=0.0, to_value=1e10)])),
-        "qos_profile_overrides_path": ("", desc(
-            "YAML file of QoS profiles per topic in rosbag2's --qos-profile-overrides-path "
-            "format; they replace the recorded offers. A malformed file stops the replay at "
-            "start-up with one error line.", ParameterType.PARAMETER_STRING)),
-        "keyboard_controls": (True, desc(
-            "When stdin is a terminal: space pauses/resumes, right arrow plays the next "
-            "message, up/down change the rate; one status line on stderr.",
-            ParameterType.PARAMETER_BOOL)),
-    }
-    values = {name: node.declare_parameter(name, default, d).value
-              for name, (default, d) in specs.items()}
+    config = declare_config(node, ReplayConfig)
     use_sim_time = bool(node.get_parameter("use_sim_time").value)
-    return ReplayConfig(
-        bag=str(values["bag"]),
-        rate=float(values["rate"]),
-        loop=bool(values["loop"]),
-        start_offset_s=float(values["start_offset_s"]),
-        topics=tuple(values["topics"] or ()),
-        publish_clock=bool(values["publish_clock"]),
-        clock_rate_hz=float(values["clock_rate_hz"]),
-        tick_period_s=float(values["tick_period_s"]),
-        qos_depth=int(values["qos_depth"]),
-        follow_sim_time=use_sim_time and not bool(values["publish_clock"]),
-        delay_s=float(values["delay_s"]),
-        wait_for_subscribers=int(values["wait_for_subscribers"]),
-        wait_for_subscribers_timeout_s=float(values["wait_for_subscribers_timeout_s"]),
-        start_paused=bool(values["start_paused"]),
-        playback_duration_s=float(values["playback_duration_s"]),
-        playback_until_s=float(values["playback_until_s"]),
-        qos_profile_overrides_path=str(values["qos_profile_overrides_path"]),
-        keyboard_controls=bool(values["keyboard_controls"]),
-    )
-
-
-def _duration(value: dict) -> Duration:
-    total = int(value.get("sec", 0)) * 1_000_000_000 + int(value.get("nsec", 0))
-    return Duration(nanoseconds=0 if total >= 2**63 - 1 else total)  # 0: the rmw default
-
-
-def qos_from_profile(profile: dict) -> QoSProfile:
-    """An rclpy ``QoSProfile`` from a complete rosbag2 profile dict (QoS overrides)."""
-    return QoSProfile(
-        history=HistoryPolicy[profile["history"].upper()],
-        depth=int(profile["depth"]),
-        reliability=ReliabilityPolicy[profile["reliability"].upper()],
-        durability=DurabilityPolicy[profile["durability"].upper()],
-        deadline=_duration(profile["deadline"]),
-        lifespan=_duration(profile["lifespan"]),
-        liveliness=LivelinessPolicy[profile["liveliness"].upper()],
-        liveliness_lease_duration=_duration(profile["liveliness_lease_duration"]),
-        avoid_ros_namespace_conventions=bool(profile["avoid_ros_namespace_conventions"]),
-    )
+    return dataclasses.replace(config, follow_sim_time=use_sim_time and not config.publish_clock)
 
 
 def _time_msg(time_ns: int) -> TimeMsg:
@@ -397,6 +360,11 @@ class ReplayNode(Node):
         # sim-time source publishing them would have (deterministic, whatever the CPU load).
         clock = None if self.config.follow_sim_time else Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(self.config.tick_period_s, self._tick, clock=clock)
+        # Following sim time the ticks stop with the graph clock, and so would every start
+        # deadline: a steady-clock watchdog keeps them (no /clock at all, or no subscriber).
+        self._watchdog = (self.create_timer(_WATCHDOG_PERIOD_S, self._on_watchdog,
+                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
+                          if self.config.follow_sim_time else None)
 
     def _pacing_now_ns(self) -> int:
         if self.config.follow_sim_time:
@@ -422,20 +390,46 @@ class ReplayNode(Node):
     def _ready(self, now_ns: int) -> bool:
         """True once the subscribers are matched and ``delay_s`` has passed."""
         if self._ready_at_ns is None:
-            unmatched = self.unmatched_topics()
-            if unmatched:
-                waited = time.monotonic() - self._wait_since
-                if waited > self.config.wait_for_subscribers_timeout_s:
-                    self._stop(
-                        f"wait_for_subscribers: after {waited:.1f} s fewer than "
-                        f"{self.config.wait_for_subscribers} subscribers on "
-                        f"{', '.join(unmatched)}; nothing played")
+            if self._subscribers_missing():
                 return False
             self._ready_at_ns = now_ns + int(self.config.delay_s * 1e9)
         return now_ns >= self._ready_at_ns
 
+    def _subscribers_missing(self) -> bool:
+        """True while a played topic lacks subscribers; stops the replay after the timeout."""
+        unmatched = self.unmatched_topics()
+        if unmatched:
+            waited = time.monotonic() - self._wait_since
+            if waited > self.config.wait_for_subscribers_timeout_s:
+                self._stop(
+                    f"wait_for_subscribers: after {waited:.1f} s fewer than "
+                    f"{self.config.wait_for_subscribers} subscribers on "
+                    f"{', '.join(unmatched)}; nothing played")
+        return bool(unmatched)
+
+    def _on_watchdog(self) -> None:
+        """Steady-clock deadlines of the start while following a graph clock that may not run."""
+        try:
+            if self.finished.done() or self._ready_at_ns is not None:
+                self._watchdog.cancel()  # started (or over): the node clock runs
+                return
+            if self._pacing_now_ns() > 0:
+                self._subscribers_missing()  # the clock ran once, then stopped: still a deadline
+                return
+            timeout = self.config.wait_for_clock_timeout_s
+            waited = time.monotonic() - self._wait_since
+            if timeout > 0.0 and waited > timeout:
+                self._stop(
+                    f"no /clock after {waited:.1f} s: use_sim_time:=true with publish_clock:="
+                    "false follows the graph's /clock (e.g. a plant with publish_clock:=true), "
+                    "and none runs; nothing played (wait_for_clock_timeout_s)")
+        except Exception as err:  # noqa: BLE001 - a timer callback never raises
+            self.get_logger().error(f"replay watchdog failed: {err}", throttle_duration_sec=5.0)
+
     def _stop(self, reason: str) -> None:
         self._timer.cancel()
+        if self._watchdog is not None:
+            self._watchdog.cancel()
         self.error = reason
         self.get_logger().error(reason)
         if not self.finished.done():
@@ -613,37 +607,31 @@ class ReplayNode(Node):
         super().destroy_node()
 
 
+def _process_node() -> ReplayNode:
+    """The replay of a process: with keyboard controls when stdin is a terminal."""
+    node = ReplayNode()
+    if node.config.keyboard_controls and sys.stdin.isatty():
+        node.enable_keyboard(sys.stdin.fileno())
+    return node
+
+
 def main(args: list[str] | None = None) -> int:
     """Play the bag until it ends (or forever with ``loop``); return the exit status.
 
-    0 when the bag has been played or on SIGINT/SIGTERM, 1 if ``wait_for_subscribers`` timed
-    out (the logged error line names the unmatched topics), 2 if it could not start (missing,
-    corrupt bag, bad parameter or QoS overrides file: one ``replay: error:`` line on stderr).
+    0 when the bag has been played or on SIGINT/SIGTERM, 1 if ``wait_for_subscribers`` or
+    ``wait_for_clock_timeout_s`` timed out (the logged error line says which, naming the
+    unmatched topics), 2 if it could not start (missing, corrupt bag, bad parameter or QoS
+    overrides file: one ``replay: error:`` line on stderr).
     """
-    rclpy.init(args=args)
-    node = None
-    status = 0
-    try:
-        node = ReplayNode()
-        if node.config.keyboard_controls and sys.stdin.isatty():
-            node.enable_keyboard(sys.stdin.fileno())
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        # A deadline on every wait: the loop also ends when the context is shut down.
-        while rclpy.ok() and not node.finished.done():
-            executor.spin_until_future_complete(node.finished, timeout_sec=0.1)
-        if node.error:  # already logged, one line
-            status = 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (BagError, ValueError, ParameterException, NameValidationException) as err:
-        print(f"replay: error: {err}", file=sys.stderr)
-        status = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return status
+    return run_node(
+        _process_node,
+        args,
+        done=lambda node: node.finished,
+        exit_status=lambda node: 1 if node.error else 0,
+        executor="single",
+        start_errors=(BagError, ValueError, ParameterException, NameValidationException),
+        error_prefix="replay: error: ",
+    )
 
 
 if __name__ == "__main__":

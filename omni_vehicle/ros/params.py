@@ -400,7 +400,11 @@ def declare_config(
 
 
 def parameter_table(config_cls: type, prefix: str = "") -> list[dict[str, str]]:
-    """Rows ``{name, default, unit, description, read_only}`` of a config (for docs and tests)."""
+    """Rows ``{name, default, unit, description, read_only, choices, value}`` of a config.
+
+    ``default`` is ``repr`` of the default, ``value`` the default itself (for docs and tests:
+    :mod:`omni_vehicle.ros.param_tables` renders the reference tables from these rows).
+    """
     rows = []
     for entry in _entries(config_cls, prefix):
         rows.append(
@@ -410,6 +414,8 @@ def parameter_table(config_cls: type, prefix: str = "") -> list[dict[str, str]]:
                 "unit": entry.spec.unit,
                 "description": entry.spec.description,
                 "read_only": str(entry.spec.read_only),
+                "choices": ", ".join(entry.spec.choices),
+                "value": entry.default,
             }
         )
     return rows

@@ -1,8 +1,13 @@
-"""``main(args)`` of a node: create it, spin, and shut down cleanly on Ctrl-C.
+"""``main(args)`` of every node: create it, spin, and shut down cleanly on Ctrl-C.
 
-Jazzy has no ``with rclpy.init()``; this is the house pattern in one place: a configuration
-error (bad parameter) is reported in one line and exits with status 2; SIGINT / external
-shutdown exits with 0 after destroying the node.
+Jazzy has no ``with rclpy.init()``; this is the house pattern in one place (:func:`run_node`):
+a configuration error (bad parameter) is reported in one line and exits with status 2; SIGINT /
+SIGTERM / external shutdown end the spin after the callback being run, then the node is
+destroyed (the recorder closes its bag there) and the exit status is 0 unless the node's
+``exit_status`` hook says otherwise. What differs between nodes is a hook: ``done`` (the replay
+and the maneuver end when their work is), ``spin`` (the recorder's batching loop),
+``exit_status`` (a write error or a start condition that timed out) and the start-up errors
+reported in one line.
 
 Executor: rclpy's ``SingleThreadedExecutor`` rebuilds its wait set in Python for every wake-up
 (several hundred microseconds with a node's parameter services), which alone would cost the
@@ -49,7 +54,30 @@ def make_executor(context=None, kind: str | None = None):
     return SingleThreadedExecutor(context=context)
 
 
-def run_node(factory: Callable[[], object], args: list[str] | None = None) -> int:
+def _spin_until_stopped(executor, nodes: list, stop: threading.Event, stopped) -> None:
+    """The default spin: until the signal (``stopped`` completes) or the context ends."""
+    import rclpy
+
+    # Spin until the signal's future rather than spin(): rclpy 7.1.6's EventsExecutor.spin()
+    # does not run timers. This stays in the executor (C++ for the EventsExecutor) however many
+    # callbacks it runs, where a spin_once per callback would cost a round trip through Python
+    # each time; the signal handler runs in the next Python callback and completes the future
+    # (the 0.1 s timeout covers an idle executor).
+    while not stop.is_set() and rclpy.ok(context=nodes[0].context):
+        executor.spin_until_future_complete(stopped, timeout_sec=0.1)
+
+
+def run_node(
+    factory: Callable[[], object],
+    args: list[str] | None = None,
+    *,
+    done: Callable[[object], object] | None = None,
+    spin: Callable[[object, object, threading.Event], None] | None = None,
+    exit_status: Callable[[object], int] | None = None,
+    executor: str | None = None,
+    start_errors: tuple[type[BaseException], ...] = (),
+    error_prefix: str = "[ERROR] ",
+) -> int:
     """Run the node(s) built by ``factory()`` until SIGINT/SIGTERM; return the exit status.
 
     rclpy's own signal handler shuts the context down under a running callback (a busy plant
@@ -64,6 +92,24 @@ def run_node(factory: Callable[[], object], args: list[str] | None = None) -> in
         nodes to spin together in one executor (``omni_vehicle.nodes.vehicle``).
     args : list of str, optional
         Full argv, program name first; ROS arguments after ``--ros-args``.
+    done : callable, optional
+        ``done(node)`` -> an rclpy ``Future`` that completes when the node's work is over (the
+        replay's last message, the maneuver's hold), or None to run until stopped. The run
+        then ends when it completes, as on a signal.
+    spin : callable, optional
+        ``spin(executor, node, stop)`` replaces the default spin loop; it must return soon
+        after the ``threading.Event`` ``stop`` is set (the recorder waits on it between
+        batches).
+    exit_status : callable, optional
+        ``exit_status(node)`` -> the status after a run that started, called once the node is
+        destroyed (so after the recorder closed its bag). Default 0.
+    executor : str, optional
+        ``events`` or ``single`` (:func:`make_executor`); default: ``OMNI_VEHICLE_EXECUTOR``.
+    start_errors : tuple of exception types
+        Raised by ``factory`` besides :class:`~omni_vehicle.ros.params.ConfigError`: reported
+        as one line on stderr, exit status 2 (a missing bag, an unwritable output).
+    error_prefix : str
+        Start of that line (``"replay: error: "``).
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -89,37 +135,42 @@ def run_node(factory: Callable[[], object], args: list[str] | None = None) -> in
         rclpy.init(args=args, signal_handler_options=options)
         try:
             built = factory()
-        except ConfigError as exc:
-            print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
+        except (ConfigError, *start_errors) as exc:
+            print(f"{error_prefix}{exc}", file=sys.stderr, flush=True)
             return 2
         nodes = list(built) if isinstance(built, (list, tuple)) else [built]
         node = nodes[0]
         try:
-            executor = make_executor(context=node.context)
+            ex = make_executor(context=node.context, kind=executor)
         except ValueError as exc:
-            print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
+            print(f"{error_prefix}{exc}", file=sys.stderr, flush=True)
             for n in nodes:
                 n.destroy_node()
             return 2
+        finished = done(node) if done is not None else None
+        if finished is not None:
+            # The node's own end counts as a stop request: the same loop ends on either.
+            def on_done(_future) -> None:
+                stop.set()
+                if not stopped.done():
+                    stopped.set_result("done")
+
+            finished.add_done_callback(on_done)
         try:
             for n in nodes:
-                executor.add_node(n)
-            # Spin until the signal's future rather than spin(): rclpy 7.1.6's
-            # EventsExecutor.spin() does not run timers. This stays in the executor (C++ for
-            # the EventsExecutor) however many callbacks it runs, where a spin_once per
-            # callback would cost a round trip through Python each time; the signal handler
-            # runs in the next Python callback and completes the future (the 0.1 s timeout
-            # covers an idle executor).
-            while not stop.is_set() and rclpy.ok(context=node.context):
-                executor.spin_until_future_complete(stopped, timeout_sec=0.1)
+                ex.add_node(n)
+            if spin is not None:
+                spin(ex, node, stop)
+            else:
+                _spin_until_stopped(ex, nodes, stop, stopped)
         except (ExternalShutdownException, KeyboardInterrupt):
             pass
         finally:
             for n in nodes:
-                executor.remove_node(n)
+                ex.remove_node(n)
                 n.destroy_node()
-            executor.shutdown()
-        return 0
+            ex.shutdown()
+        return int(exit_status(node)) if exit_status is not None else 0
     finally:
         rclpy.try_shutdown()
         for sig, handler in previous.items():

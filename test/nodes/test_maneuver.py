@@ -192,18 +192,20 @@ def test_main_exits_two_naming_a_bad_scenario_field(tmp_path):
 
 
 def test_shipped_params_file_declares_exactly_the_node_parameters(ros_context):
+    import dataclasses
     from pathlib import Path
 
     import yaml
     from rclpy.parameter import Parameter
 
-    from omni_vehicle.nodes.maneuver import PARAMETERS, ManeuverNode
+    from omni_vehicle.nodes.maneuver import ManeuverConfig, ManeuverNode
 
+    defaults = {f.name: f.default for f in dataclasses.fields(ManeuverConfig)}
     path = Path(__file__).resolve().parents[2] / "config" / "maneuver.yaml"
     params = yaml.safe_load(path.read_text())["/**"]["ros__parameters"]
-    assert set(params) == set(PARAMETERS)
+    assert set(params) == set(defaults)
     for name, value in params.items():
-        assert value == PARAMETERS[name][0], f"{name}: file and node defaults differ"
+        assert value == defaults[name], f"{name}: file and node defaults differ"
     node = ManeuverNode(
         context=ros_context, parameter_overrides=[Parameter(k, value=v) for k, v in params.items()]
     )
