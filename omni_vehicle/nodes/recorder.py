@@ -32,13 +32,10 @@ Usage::
 
 from __future__ import annotations
 
-import dataclasses
-import re
 import sys
 import threading
 import time
 from collections.abc import Callable
-from datetime import datetime
 from pathlib import Path
 from typing import Any
 
@@ -46,23 +43,22 @@ from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
-from std_srvs.srv import Trigger
 
-from omni_vehicle.bag import BagError, BagWriter, type_description_hash
+from omni_vehicle.bag import BagError, BagWriter
 from omni_vehicle.bag.batch import LogTimeBatch
-from omni_vehicle.bag.qos import adapt_request_to_offers
 from omni_vehicle.bag.receipt_clock import ReceiptClock
 from omni_vehicle.bag.snapshot import ErrorEpisodes, SnapshotBuffer
-from omni_vehicle.bag.topic_filter import TopicFilter, compile_regex
-from omni_vehicle.bag.writer import COMPRESSIONS, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD_S
+from omni_vehicle.bag.topic_filter import TopicFilter
 from omni_vehicle.ros.conversions import MessageError, clock_ns_from_cdr
-from omni_vehicle.ros.msgtypes import import_message_type, type_hash_string
-from omni_vehicle.ros.params import declare_config, ros_param
+from omni_vehicle.ros.msgtypes import import_message_type
 from omni_vehicle.ros.qos import qos_from_policies, qos_to_dict
+from omni_vehicle.ros.recorder_controls import RecorderControls
+from omni_vehicle.ros.recorder_discovery import RecorderDiscovery
+from omni_vehicle.ros.recording_params import RecorderConfig, declare_recorder_parameters
 from omni_vehicle.ros.runner import run_node
+from omni_vehicle.ros.take import take_queued
 
 __all__ = [
     "RecorderConfig",
@@ -78,147 +74,7 @@ __all__ = [
 _DRAIN_LIMIT = 500
 
 
-@dataclasses.dataclass(frozen=True)
-class RecorderConfig:
-    """The recorder's parameters, validated (declared through ``ros.params.declare_config``).
-
-    ``output`` "" is replaced by a new ``rosbag2_YYYY_MM_DD-HH_MM_SS`` name when the node starts.
-    """
-
-    topics: tuple[str, ...] = ros_param(
-        (),
-        "Topics to record (relative names resolve in the node namespace). Empty: every topic "
-        "in the graph, re-discovered every discovery_period_s. A misspelt name records nothing "
-        "for it (a warning lists topics still missing after 5 s).",
-    )
-    exclude: tuple[str, ...] = ros_param(
-        ("/rosout",),
-        "Topics never recorded when 'topics' is empty: names or regular expressions matching "
-        "the whole absolute name. Too broad a pattern silently drops topics.",
-    )
-    output: str = ros_param(
-        "",
-        "Bag directory to create (must not exist or be empty). Empty: a new "
-        "rosbag2_YYYY_MM_DD-HH_MM_SS folder in the working directory. An unwritable path stops "
-        "the recorder at start-up.",
-    )
-    compression: str = ros_param(
-        "zstd",
-        "MCAP chunk compression: zstd, lz4 or none. none makes bags ~3-10x larger; zstd costs "
-        "the most CPU.",
-    )
-    chunk_size: int = ros_param(
-        DEFAULT_CHUNK_SIZE,
-        "Bytes of uncompressed messages per MCAP chunk. Small chunks compress worse; a chunk is "
-        "also closed at every flush.",
-        unit="B", low=1024, high=2**31 - 1,
-    )
-    flush_period_s: float = ros_param(
-        DEFAULT_FLUSH_PERIOD_S,
-        "Time between flushes to the file: the most a crash (SIGKILL) can lose. Very short "
-        "periods make many small, poorly compressed chunks.",
-        unit="s", low=0.01, high=60.0,
-    )
-    max_bagfile_size: int = ros_param(
-        0,
-        "Bytes after which a new <name>_<n>.mcap file is started; 0 never splits. Too small a "
-        "value makes one file per flush.",
-        unit="B", low=0, high=2**62,
-    )
-    max_bagfile_duration_s: float = ros_param(
-        0.0,
-        "Log time after which a new file is started; 0 never splits.",
-        unit="s", low=0.0, high=1e9,
-    )
-    discovery_period_s: float = ros_param(
-        0.5,
-        "Time between polls of the graph for new topics and publishers. Messages published "
-        "before a topic is discovered are not recorded (except latched ones).",
-        unit="s", low=0.01, high=60.0,
-    )
-    qos_depth: int = ros_param(
-        10000,
-        "Subscription queue depth per topic (messages): how far the recorder may fall behind "
-        "before messages are dropped (10000 = 10 s of a 1 kHz topic). Too small loses "
-        "messages whenever the machine is busy.",
-        low=1, high=100000,
-    )
-    batch_period_s: float = ros_param(
-        0.005,
-        "Recorder process: time it waits after taking messages before it takes the next ones, "
-        "so a 1 kHz topic costs one wake-up per period instead of one per message (log times "
-        "are those of the DDS receipt either way). 0 wakes per message.",
-        unit="s", low=0.0, high=0.1,
-    )
-    topics_regex: str = ros_param(
-        "",
-        "Also record every topic whose absolute name matches this regular expression "
-        "(re.search, as ros2 bag record --regex); the graph is then polled every "
-        "discovery_period_s. An invalid expression stops the recorder at start-up.",
-    )
-    exclude_regex: str = ros_param(
-        "",
-        "Never record topics whose absolute name matches this regular expression (re.search, "
-        "as ros2 bag record --exclude-regex), whatever selected them. Too broad a pattern "
-        "silently drops topics.",
-    )
-    start_paused: bool = ros_param(
-        False, "Start paused: messages are dropped until ~/resume is called.",
-    )
-    snapshot_duration_s: float = ros_param(
-        0.0,
-        "Snapshot mode when > 0: keep only the last this many s of log time in memory and "
-        "write them as one bag file when ~/snapshot is called (or on ERROR with "
-        "snapshot_on_error). Memory grows with it (rate x message size x duration).",
-        unit="s", low=0.0, high=3600.0,
-    )
-    snapshot_on_error: bool = ros_param(
-        False,
-        "In snapshot mode, also take a snapshot whenever a suite diagnostics status (traction, "
-        "vehicle) on 'diagnostics' turns ERROR; 'diagnostics' is recorded then. Needs "
-        "snapshot_duration_s > 0.",
-    )
-    fsync: bool = ros_param(
-        False,
-        "Also fsync the file at every flush, so a power loss (not only a crash of the recorder) "
-        "loses at most flush_period_s. Costs disk I/O latency per flush.",
-    )
-
-    def __post_init__(self) -> None:
-        if self.compression not in COMPRESSIONS:
-            raise ValueError(
-                f"compression must be one of {sorted(COMPRESSIONS)}, got {self.compression!r}"
-            )
-        for pattern in self.exclude:
-            try:
-                re.compile(pattern)
-            except re.error as err:
-                raise ValueError(f"exclude entry {pattern!r} is not a regular expression: "
-                                 f"{err}") from None
-        compile_regex("topics_regex", self.topics_regex)
-        compile_regex("exclude_regex", self.exclude_regex)
-        if not self.snapshot_duration_s >= 0.0:
-            raise ValueError(f"snapshot_duration_s must be >= 0 s, got {self.snapshot_duration_s}")
-        if self.snapshot_on_error and self.snapshot_duration_s == 0.0:
-            raise ValueError("snapshot_on_error needs snapshot mode: set snapshot_duration_s > 0")
-
-
-def declare_recorder_parameters(node: Node) -> RecorderConfig:
-    """Declare every recorder parameter (:func:`declare_config`); ``output`` "" gets a name.
-
-    Raises
-    ------
-    omni_vehicle.ros.params.ConfigError
-        If a value is invalid; the message names the parameter and the rule.
-    """
-    config = declare_config(node, RecorderConfig)
-    if not config.output:
-        output = datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
-        config = dataclasses.replace(config, output=output)
-    return config
-
-
-class RecorderNode(Node):
+class RecorderNode(RecorderDiscovery, RecorderControls, Node):
     """Records topics into a rosbag2/MCAP bag; see the module docstring.
 
     Attributes
@@ -314,84 +170,13 @@ class RecorderNode(Node):
                                               clock=steady)
         self._discovery_timer = self.create_timer(self.config.discovery_period_s, self.discover,
                                                   clock=steady)
-        for name, handler in (("~/pause", self._on_pause), ("~/resume", self._on_resume),
-                              ("~/split_bagfile", self._on_split),
-                              ("~/snapshot", self._on_snapshot)):
-            self.create_service(Trigger, name, handler)
+        self._create_control_services()
         mode = (f", snapshot mode: last {self.config.snapshot_duration_s} s"
                 if self._snapshot is not None else "")
         paused = ", paused (call ~/resume)" if self.paused else ""
         self.get_logger().info(
             f"recording to {self.writer.path} ({self.config.compression}){mode}{paused}")
         self.discover()
-
-    # ------------------------------------------------------------------ graph
-    def _wanted(self, name: str) -> bool:
-        return self._filter.wanted(name)
-
-    def _own_topic(self, infos: list) -> bool:
-        return bool(infos) and all(
-            i.node_name == self.get_name() and i.node_namespace == self.get_namespace()
-            for i in infos
-        )
-
-    def discover(self) -> None:
-        """Subscribe to every wanted topic that has publishers and is not recorded yet."""
-        if self._closed:
-            return
-        try:
-            for name, types in self.get_topic_names_and_types():
-                if name in self._recorded or name in self._skipped or not self._wanted(name):
-                    continue
-                infos = self.get_publishers_info_by_topic(name)
-                if not infos or (not self._filter.explicit and self._own_topic(infos)):
-                    continue
-                self._start_recording(name, types, infos)
-            self._warn_missing()
-        except BagError as err:
-            self._fail(str(err))
-        except Exception as err:  # noqa: BLE001 - a timer callback never raises
-            self.get_logger().error(f"topic discovery failed: {err}", throttle_duration_sec=5.0)
-
-    def _warn_missing(self) -> None:
-        if self._warned_missing or not self._explicit:
-            return
-        missing = sorted(self._explicit - set(self._recorded) - self._skipped)
-        if missing and time.monotonic() - self._start_s > 5.0:
-            self._warned_missing = True
-            self.get_logger().warning(f"no publisher yet on {', '.join(missing)}; still waiting")
-
-    def _start_recording(self, name: str, types: list[str], infos: list) -> None:
-        msgtype = types[0]
-        if len(types) > 1:
-            self.get_logger().warning(f"{name} has several types {types}; recording {msgtype}")
-        msg_class = import_message_type(msgtype)
-        if msg_class is None:
-            self._skipped.add(name)
-            self.get_logger().warning(f"not recording {name}: type {msgtype} is not installed")
-            return
-        profiles = [qos_to_dict(i.qos_profile) for i in infos]
-        type_hash = type_description_hash(msgtype) or type_hash_string(infos[0].topic_type_hash)
-        try:
-            self.writer.add_topic(name, msgtype, profiles, type_hash)
-        except BagError as err:
-            if self.writer.closed:
-                raise
-            self._skipped.add(name)
-            self.get_logger().warning(f"not recording {name}: {err}")
-            return
-        qos = qos_from_policies(adapt_request_to_offers(profiles), self.config.qos_depth)
-
-        def callback(data: bytes, info: Any, topic: str = name) -> None:
-            self._take_batch((topic, data, info))
-
-        self._recorded[name] = self.create_subscription(msg_class, name, callback, qos, raw=True)
-        self.get_logger().info(f"recording {name} ({msgtype})")
-
-    @property
-    def recorded_topics(self) -> list[str]:
-        """Topics subscribed so far."""
-        return sorted(self._recorded)
 
     # ------------------------------------------------------------------ data
     def _on_message(self, topic: str, data: bytes, info: Any) -> None:
@@ -440,14 +225,9 @@ class RecorderNode(Node):
         if self._clock_sub is None:
             return
         started_ns = time.time_ns()
-        handle = self._clock_sub.handle
         try:
-            while True:
-                with handle:
-                    taken = handle.take_message(self._clock_sub.msg_type, True)
-                if taken is None:
-                    break
-                self._add_clock(taken[0], taken[1])
+            for data, info in take_queued(self._clock_sub):
+                self._add_clock(data, info)
         except Exception as err:  # noqa: BLE001 - rclpy internals changed: the executor takes
             self.get_logger().warning(f"/clock draining failed ({err})", throttle_duration_sec=5.0)
             return
@@ -514,13 +294,8 @@ class RecorderNode(Node):
             for topic, sub in list(self._recorded.items()):
                 if sub is None:
                     continue
-                handle = sub.handle
-                for _ in range(_DRAIN_LIMIT):
-                    with handle:
-                        taken = handle.take_message(sub.msg_type, True)
-                    if taken is None:
-                        break
-                    self._on_message(topic, taken[0], taken[1])
+                for data, info in take_queued(sub, _DRAIN_LIMIT):
+                    self._on_message(topic, data, info)
                     if self._closed:
                         return
         except Exception as err:  # noqa: BLE001 - rclpy internals changed: use the executor
@@ -571,88 +346,6 @@ class RecorderNode(Node):
             if statuses and self._episodes.update(statuses):
                 names = ", ".join(name for name, level in statuses if level == 2)
                 self.write_snapshot(f"ERROR on {names}")
-
-    def _statuses(self, data: bytes) -> list[tuple[str, int]]:
-        try:
-            msg = deserialize_message(data, _diagnostic_array())
-        except Exception as err:  # noqa: BLE001 - a bad message never stops recording
-            self.get_logger().warning(f"snapshot_on_error: unreadable diagnostics ({err})",
-                                      throttle_duration_sec=5.0)
-            return []
-        return [(s.name, s.level[0] if isinstance(s.level, bytes) else int(s.level))
-                for s in msg.status]
-
-    # ------------------------------------------------------------------ services
-    def write_snapshot(self, reason: str = "requested") -> Path | None:
-        """Write the snapshot buffer as one bag file; return it (None if the buffer is empty).
-
-        Raises
-        ------
-        ValueError
-            If snapshot mode is off.
-        """
-        if self._snapshot is None:
-            raise ValueError("snapshot mode is off (snapshot_duration_s is 0): nothing written")
-        messages = self._snapshot.take()
-        if not messages:
-            self.get_logger().warning(f"snapshot ({reason}): no message in the last "
-                                      f"{self.config.snapshot_duration_s} s, nothing written")
-            return None
-        try:
-            for m in messages:
-                self.writer.write(m.topic, m.data, m.log_time_ns, m.publish_time_ns)
-            path = self.writer.split()
-        except BagError as err:
-            self._fail(str(err))
-            return None
-        self.snapshots.append(path)
-        span = (messages[-1].log_time_ns - messages[0].log_time_ns) * 1e-9
-        self.get_logger().info(f"snapshot ({reason}): {len(messages)} messages over {span:.3f} s "
-                               f"written to {path}")
-        return path
-
-    def _on_pause(self, request, response):
-        self._take_batch()  # what was received before the call is kept
-        response.success = not self._closed
-        response.message = "paused" if not self.paused else "already paused"
-        self.paused = True
-        self.get_logger().info("recording paused")
-        return response
-
-    def _on_resume(self, request, response):
-        self._take_batch()  # what was received during the pause is dropped
-        response.success = not self._closed
-        response.message = "resumed" if self.paused else "not paused"
-        self.paused = False
-        self.get_logger().info(f"recording resumed ({self.dropped_while_paused} messages "
-                               "dropped while paused so far)")
-        return response
-
-    def _on_split(self, request, response):
-        self._take_batch()
-        try:
-            finished = self.writer.split()
-        except BagError as err:
-            self._fail(str(err))
-            finished = None
-        response.success = finished is not None
-        response.message = (f"finished {finished}" if finished is not None else
-                            "not split: the current file holds no message"
-                            if not self._closed else f"not recording: {self.error}")
-        self.get_logger().info(f"split_bagfile: {response.message}")
-        return response
-
-    def _on_snapshot(self, request, response):
-        self._take_batch()
-        try:
-            path = self.write_snapshot()
-        except ValueError as err:
-            self.get_logger().error(f"~/snapshot refused: {err}")
-            response.success, response.message = False, str(err)
-            return response
-        response.success = path is not None
-        response.message = str(path) if path is not None else "no message to snapshot"
-        return response
 
     def _on_flush_timer(self) -> None:
         self._take_batch()
@@ -718,12 +411,6 @@ class RecorderNode(Node):
         """Close the bag, then destroy the node."""
         self.close()
         super().destroy_node()
-
-
-def _diagnostic_array():
-    from diagnostic_msgs.msg import DiagnosticArray
-
-    return DiagnosticArray
 
 
 def spin(executor, node: RecorderNode, should_stop: Callable[[], bool],

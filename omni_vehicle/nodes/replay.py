@@ -54,7 +54,6 @@ exit status 2; a topic whose message type is not installed is skipped with a war
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import select
 import sys
@@ -79,8 +78,8 @@ from omni_vehicle.bag.qos import (
     parse_qos_profiles,
 )
 from omni_vehicle.ros.msgtypes import import_message_type
-from omni_vehicle.ros.params import declare_config, derived, ros_param
 from omni_vehicle.ros.qos import qos_from_policies, qos_from_profile
+from omni_vehicle.ros.recording_params import ReplayConfig, declare_replay_parameters
 from omni_vehicle.ros.runner import run_node
 
 __all__ = [
@@ -92,154 +91,6 @@ __all__ = [
 
 #: s between the checks of the start deadlines while following a clock that may not run.
 _WATCHDOG_PERIOD_S = 0.5
-
-
-@dataclasses.dataclass(frozen=True)
-class ReplayConfig:
-    """The replay's parameters, validated (declared through ``ros.params.declare_config``).
-
-    ``follow_sim_time`` is not a parameter of its own: it is ``use_sim_time and not
-    publish_clock``, the mode in which playback is paced by the node clock (module docstring).
-    """
-
-    bag: str = ros_param(
-        "",
-        "Bag directory or .mcap file to play. Required; a missing or corrupt bag stops the "
-        "node at start-up with one error line.",
-    )
-    rate: float = ros_param(
-        1.0,
-        "Playback speed factor (2.0: twice as fast), of wall time or, when following sim time, "
-        "of node-clock time. Wrong values make everything downstream run faster or slower than "
-        "recorded. Settable at run time: the timing follows the new rate from then on.",
-        low=0.001, high=1000.0, read_only=False,
-    )
-    loop: bool = ros_param(False, "Start again from the beginning after the last message.")
-    start_offset_s: float = ros_param(
-        0.0, "Bag time skipped at the start.", unit="s", low=0.0, high=1e9,
-    )
-    topics: tuple[str, ...] = ros_param(
-        (),
-        "Recorded topic names to play (as recorded, e.g. /cmd_vel); empty plays all. A name "
-        "not in the bag plays nothing for it (warning).",
-    )
-    publish_clock: bool = ros_param(
-        False,
-        "Publish /clock from bag time, so use_sim_time nodes run on bag time. false with "
-        "use_sim_time:=true: follow the graph's /clock instead of the wall clock; playback "
-        "time 0 (bag start + start_offset_s) is the first node-clock time > 0 seen at a tick, "
-        "so a bag recorded from a fresh lockstep plant's first /clock lines up with a fresh "
-        "plant (message logged at L goes out at node clock L). Wrong: the replay runs on a "
-        "clock the rest of the graph does not follow.",
-    )
-    clock_rate_hz: float = ros_param(
-        100.0,
-        "Rate of /clock messages with publish_clock. Low rates make sim-time timers coarse.",
-        unit="Hz", low=1.0, high=10000.0,
-    )
-    tick_period_s: float = ros_param(
-        0.001,
-        "Time between playback timer ticks (wall time; node-clock time when following sim "
-        "time): messages go out up to this late. Smaller costs CPU; following a /clock that "
-        "steps by less than this skips ticks.",
-        unit="s", low=0.0001, high=0.1,
-    )
-    qos_depth: int = ros_param(
-        100,
-        "Publisher queue depth (messages); too small loses messages to slow reliable "
-        "subscribers.",
-        low=1, high=100000,
-    )
-    delay_s: float = ros_param(
-        0.0,
-        "Time (wall, or node-clock when following sim time) between the start (after "
-        "wait_for_subscribers) and the first message.",
-        unit="s", low=0.0, high=3600.0,
-    )
-    wait_for_subscribers: int = ros_param(
-        0,
-        "Matched subscriptions every played topic needs before playback starts. 0: start at "
-        "once, and a subscriber not yet matched by discovery misses the first messages.",
-        low=0, high=1000,
-    )
-    wait_for_subscribers_timeout_s: float = ros_param(
-        10.0,
-        "Time to wait for wait_for_subscribers; then the replay stops with an error naming the "
-        "unmatched topics (nothing is played).",
-        unit="s", low=0.1, high=86400.0,
-    )
-    wait_for_clock_timeout_s: float = ros_param(
-        60.0,
-        "Following sim time: steady-clock time to wait for the graph's /clock to run; then "
-        "the replay stops with an error saying no /clock came (nothing is played). 0 waits "
-        "forever. Too short fails while a plant is still starting.",
-        unit="s", low=0.0, high=86400.0,
-    )
-    start_paused: bool = ros_param(
-        False,
-        "Start paused: ~/resume, ~/toggle_paused, ~/play_next or the space key start the "
-        "playback.",
-    )
-    seek_s: float = ros_param(
-        -1.0,
-        "Set at run time to jump to this many s of bag time after the bag start: playback "
-        "continues from the first message at or after it. A time beyond the last message is "
-        "refused (one error line, playback unchanged). -1: no seek.",
-        unit="s", low=-1.0, high=1e9, read_only=False,
-    )
-    playback_duration_s: float = ros_param(
-        0.0,
-        "Bag time played from the start (bag start + start_offset_s); 0: to the end.",
-        unit="s", low=0.0, high=1e9,
-    )
-    playback_until_s: float = ros_param(
-        0.0,
-        "Bag time (s since the epoch, as the bag's log times) after which nothing is played; "
-        "0: to the end. With playback_duration_s the earlier end wins.",
-        unit="s", low=0.0, high=1e10,
-    )
-    qos_profile_overrides_path: str = ros_param(
-        "",
-        "YAML file of QoS profiles per topic in rosbag2's --qos-profile-overrides-path format; "
-        "they replace the recorded offers. A malformed file stops the replay at start-up with "
-        "one error line.",
-    )
-    keyboard_controls: bool = ros_param(
-        True,
-        "When stdin is a terminal: space pauses/resumes, right arrow plays the next message, "
-        "up/down change the rate; one status line on stderr.",
-    )
-    follow_sim_time: bool = derived(False)
-
-    def __post_init__(self) -> None:
-        if not self.bag:
-            raise ValueError("bag must name a bag directory or .mcap file, got ''")
-        if not self.rate > 0.0:
-            raise ValueError(f"rate must be > 0, got {self.rate}")
-        if not self.start_offset_s >= 0.0:
-            raise ValueError(f"start_offset_s must be >= 0 s, got {self.start_offset_s}")
-        for name in ("delay_s", "playback_duration_s", "playback_until_s",
-                     "wait_for_clock_timeout_s"):
-            if not getattr(self, name) >= 0.0:
-                raise ValueError(f"{name} must be >= 0 s, got {getattr(self, name)}")
-        if self.wait_for_subscribers < 0:
-            raise ValueError(f"wait_for_subscribers must be >= 0, got {self.wait_for_subscribers}")
-        if not self.wait_for_subscribers_timeout_s > 0.0:
-            raise ValueError("wait_for_subscribers_timeout_s must be > 0 s, got "
-                             f"{self.wait_for_subscribers_timeout_s}")
-
-
-def declare_replay_parameters(node: Node) -> ReplayConfig:
-    """Declare every replay parameter (:func:`declare_config`) and return them validated.
-
-    Raises
-    ------
-    omni_vehicle.ros.params.ConfigError
-        If a value is invalid; the message names the parameter and the rule.
-    """
-    config = declare_config(node, ReplayConfig)
-    use_sim_time = bool(node.get_parameter("use_sim_time").value)
-    return dataclasses.replace(config, follow_sim_time=use_sim_time and not config.publish_clock)
 
 
 def _time_msg(time_ns: int) -> TimeMsg:

@@ -12,6 +12,7 @@ import io
 import os
 import subprocess
 import sys
+import time
 
 import pytest
 from harness import NodeProcess, spin_for, spin_until
@@ -243,3 +244,22 @@ def test_keyboard_right_arrow_steps_up_raises_the_rate_and_space_resumes(executo
         replay.destroy_node()
         os.close(master)
         os.close(terminal)
+
+
+def test_following_sim_time_without_any_clock_stops_at_its_deadline(executor, ros_context,
+                                                                     tmp_path):
+    """use_sim_time, no publish_clock, and no /clock at all: the ticks never run, so a steady
+    watchdog ends the wait after wait_for_clock_timeout_s with an error saying why."""
+    # /clock remapped to a topic of this process: other sessions on the host publish /clock.
+    remap = ["--ros-args", "-r", f"/clock:=/replay_no_clock_{os.getpid()}"]
+    replay = ReplayNode(context=ros_context, cli_args=remap, parameter_overrides=[
+        Parameter("bag", value=str(talker_bag(tmp_path / "bag", "/no_clock_chatter"))),
+        Parameter("use_sim_time", value=True), Parameter("wait_for_clock_timeout_s", value=1.0)])
+    assert replay.config.follow_sim_time
+    executor.add_node(replay)
+    start = time.monotonic()
+    executor.spin_until_future_complete(replay.finished, timeout_sec=15.0)
+    assert replay.finished.done(), "the replay waited past its /clock deadline"
+    assert time.monotonic() - start >= 1.0
+    assert replay.published == 0 and "no /clock" in replay.error
+    assert "wait_for_clock_timeout_s" in replay.error
