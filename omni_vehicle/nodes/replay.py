@@ -27,7 +27,8 @@ goes out at the first tick at which that has reached its log time, i.e. once
   stopped graph clock stops the replay; ``rate`` scales sim time as it scales wall time;
   ``loop`` restarts with S = the node-clock time of the tick that played the last message.
   ``use_sim_time:=true`` with ``publish_clock:=true`` keeps wall-clock pacing (the replay is
-  then the graph's clock source itself).
+  then the graph's clock source itself). Following sim time, a graph clock that never runs ends
+  the replay after ``wait_for_clock_timeout_s`` (steady clock) with one error line, exit 1.
 
 Controls (as ``ros2 bag play``; the ``rosbag2_interfaces`` services are not on PyPI, so they are
 ``std_srvs/srv/Trigger`` and parameters here, see docs/recording.md): ``delay_s`` before the
@@ -54,8 +55,6 @@ exit status 2; a topic whose message type is not installed is skipped with a war
 
 from __future__ import annotations
 
-import os
-import select
 import sys
 import time
 from typing import Any
@@ -71,7 +70,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
 
 from omni_vehicle.bag import BagError, BagReader
-from omni_vehicle.bag.playback import RATE_STEP, Playback, keyboard_actions, status_line
+from omni_vehicle.bag.playback import Playback
 from omni_vehicle.bag.qos import (
     adapt_offer_to_recorded_offers,
     load_qos_overrides,
@@ -80,6 +79,7 @@ from omni_vehicle.bag.qos import (
 from omni_vehicle.ros.msgtypes import import_message_type
 from omni_vehicle.ros.qos import qos_from_policies, qos_from_profile
 from omni_vehicle.ros.recording_params import ReplayConfig, declare_replay_parameters
+from omni_vehicle.ros.replay_keyboard import ReplayKeyboard
 from omni_vehicle.ros.runner import run_node
 
 __all__ = [
@@ -98,7 +98,7 @@ def _time_msg(time_ns: int) -> TimeMsg:
     return TimeMsg(sec=sec, nanosec=nanosec)
 
 
-class ReplayNode(Node):
+class ReplayNode(ReplayKeyboard, Node):
     """Plays a bag; see the module docstring.
 
     Attributes
@@ -397,65 +397,6 @@ class ReplayNode(Node):
                 self.get_logger().error(f"{p.name} refused: {err}")
                 return SetParametersResult(successful=False, reason=str(err))
         return SetParametersResult(successful=True)
-
-    # ------------------------------------------------------------------ terminal
-    def enable_keyboard(self, fd: int, out=sys.stderr) -> bool:
-        """Read keys from terminal ``fd`` (cbreak mode) and show one status line on ``out``."""
-        try:
-            import termios
-            import tty
-
-            saved = termios.tcgetattr(fd)
-            tty.setcbreak(fd)
-        except (ImportError, OSError) as err:
-            self.get_logger().warning(f"keyboard controls unavailable: {err}")
-            return False
-        self._terminal = (fd, saved, out)
-        self._key_timer = self.create_timer(0.05, self._on_keys,
-                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
-        out.write("replay: space pause/resume, right arrow next message, up/down rate\n")
-        return True
-
-    def _on_keys(self) -> None:
-        fd, _, out = self._terminal
-        try:
-            data = b""
-            while select.select([fd], [], [], 0.0)[0]:
-                chunk = os.read(fd, 64)
-                if not chunk:
-                    break
-                data += chunk
-            for action in keyboard_actions(data):
-                if action == "toggle_paused":
-                    _ = self.resume() or self.pause()
-                elif action == "play_next":
-                    self.play_next()
-                else:
-                    rate = self.playback.clock.rate * (RATE_STEP if action == "faster"
-                                                       else 1.0 / RATE_STEP)
-                    self.set_parameters([Parameter("rate", value=min(max(rate, 0.001),
-                                                                     1000.0))])
-            clock = self.playback.clock
-            out.write("\r" + status_line(self.bag_time_ns(), self._bag_start_ns, clock.rate,
-                                         clock.paused, self.published, len(self._queue))
-                      + "\x1b[K")
-            out.flush()
-        except Exception as err:  # noqa: BLE001 - a timer callback never raises
-            self.get_logger().error(f"keyboard controls: {err}", throttle_duration_sec=5.0)
-
-    def destroy_node(self) -> None:
-        """Restore the terminal, then destroy the node."""
-        if self._terminal is not None:
-            import termios
-
-            fd, saved, out = self._terminal
-            self._terminal = None
-            try:
-                termios.tcsetattr(fd, termios.TCSADRAIN, saved)
-                out.write("\n")
-            except (OSError, ValueError):
-                pass
-        super().destroy_node()
 
 
 def _process_node() -> ReplayNode:
