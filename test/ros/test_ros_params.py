@@ -12,6 +12,7 @@ from omni_vehicle.ros.params import (
     ConfigError,
     declare_config,
     default_vehicle_file,
+    derived,
     load_vehicle_param,
     parameter_table,
     ros_param,
@@ -172,3 +173,48 @@ def test_broken_vehicle_in_parameters_file_fails_at_start_up(ros_context, tmp_pa
     path = _vehicle_params_file(tmp_path, chassis_mass_kg=-1.0)
     with pytest.raises(ConfigError, match="chassis_mass_kg"):
         KinematicsNode(context=ros_context, cli_args=["--ros-args", "--params-file", str(path)])
+
+
+def test_the_vehicle_file_is_found_by_the_one_rule_of_shipped_config_files(tmp_path):
+    from omni_vehicle.scenario import default_scenario_path, shipped_config_file, shipped_or_given
+
+    assert default_vehicle_file() == shipped_config_file("navy_vehicle.yaml")
+    assert default_scenario_path() == shipped_config_file("maneuver_fig14.yaml")
+    floor = "surface_wet_patch.yaml"
+    assert shipped_or_given(floor) == shipped_config_file(floor)
+    assert shipped_config_file("no_such_file.yaml") is None
+    given = tmp_path / "navy_vehicle.yaml"
+    given.write_text("vehicle: {}\n")
+    assert shipped_or_given(given) == given  # a file that exists is taken as given
+
+
+@dataclasses.dataclass(frozen=True)
+class _Lists:
+    """String lists and a derived field (not a parameter)."""
+
+    topics: tuple[str, ...] = ros_param((), "Some topics.")
+    exclude: tuple[str, ...] = ros_param(("/rosout",), "Topics never taken.")
+    mode: str = derived("unset")
+
+
+def test_string_lists_are_declared_and_derived_fields_are_not_parameters(ros_context):
+    node = _node(ros_context, [("topics", ["/a", "b"])])
+    config = declare_config(node, _Lists)
+    assert config == _Lists(topics=("/a", "b"), exclude=("/rosout",), mode="unset")
+    assert node.get_parameter("exclude").value == ["/rosout"]
+    assert not node.has_parameter("mode")
+    assert [r["name"] for r in parameter_table(_Lists)] == ["topics", "exclude"]
+    node.destroy_node()
+
+
+def test_an_empty_string_list_default_keeps_its_type(ros_context):
+    node = _node(ros_context)
+    assert declare_config(node, _Lists).topics == ()
+    node.destroy_node()
+
+
+def test_the_dataclass_rule_leads_the_start_up_error(ros_context):
+    node = _node(ros_context, [("gain", 900.0), ("rate_hz", 2.0)])
+    with pytest.raises(ConfigError, match=r"^gain must be <= 10 rate_hz, got 900.0\. Fix it"):
+        declare_config(node, _Toy)
+    node.destroy_node()
