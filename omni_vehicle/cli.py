@@ -41,7 +41,7 @@ def _usage() -> str:
     return "\n".join(lines)
 
 
-def run_node(name: str, argv: list[str]) -> int:
+def run_command(name: str, argv: list[str]) -> int:
     """Run node ``name`` with the full ``argv`` (program name first)."""
     module = importlib.import_module(NODES[name][0])
     result = module.main(argv)
@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     command, rest = argv[1], argv[2:]
     if command in NODES:
-        return run_node(command, [f"omni-vehicle {command}", *rest])
+        return run_command(command, [f"omni-vehicle {command}", *rest])
     if command in TOOLS:
         module = importlib.import_module(TOOLS[command][0])
         return int(module.main(rest) or 0)
@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _node_entry(name: str):
     def entry() -> int:
-        return run_node(name, list(sys.argv))
+        return run_command(name, list(sys.argv))
 
     entry.__name__ = f"{name}_main"
     entry.__doc__ = f"Console script ``{name}`` (``ros2 run omni_vehicle {name}``)."

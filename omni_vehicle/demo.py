@@ -328,8 +328,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     plant_params = {"contact_model": opts.contact_model}
     if opts.surface:
+        from omni_vehicle.config_files import shipped_or_given
         from omni_vehicle.model import load_surface
-        from omni_vehicle.scenario import shipped_or_given
 
         surface = shipped_or_given(opts.surface)
         try:

@@ -41,7 +41,6 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -49,12 +48,13 @@ from typing import Any
 import numpy as np
 import yaml
 
+from omni_vehicle.config_files import default_scenario_path
+
 #: Frames a segment twist may be given in.
 FRAMES = ("body", "world")
 #: Blend shapes between consecutive segments.
 BLEND_SHAPES = ("cosine", "linear")
 #: File name of the default scenario (the paper's Fig. 14 manoeuvre) in the package's config/.
-DEFAULT_SCENARIO_FILE = "maneuver_fig14.yaml"
 
 _TWIST_KEYS = ("v_x", "v_y", "omega")
 _SEGMENT_KEYS = {"name", "duration_s", "frame", "twist", "blend_s"}
@@ -491,58 +491,3 @@ def load_scenario(path: str | os.PathLike) -> Scenario:
         return Scenario.from_dict(data["scenario"])
     except ValueError as exc:
         raise ValueError(f"{path}: {exc}") from None
-
-
-def config_dir_candidates() -> list[Path]:
-    """Directories that may hold the package's shipped YAML, most specific first.
-
-    The source tree's ``config/`` (editable installs, tests), then ``share/omni_vehicle/config``
-    under the interpreter prefix and every ``AMENT_PREFIX_PATH`` entry (colcon installs; the
-    directories the ament index would name).
-    """
-    dirs = [Path(__file__).resolve().parents[1] / "config"]
-    prefixes = [sys.prefix] + [
-        p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p
-    ]
-    dirs += [Path(p) / "share" / "omni_vehicle" / "config" for p in prefixes]
-    return dirs
-
-
-def shipped_config_file(name: str | os.PathLike) -> Path | None:
-    """The shipped config file called ``name`` (its last component), or None if none ships.
-
-    The one rule by which every shipped file is found (vehicle, scenario, surface): the first
-    of :func:`config_dir_candidates` that holds it.
-    """
-    base = Path(name).name
-    for d in config_dir_candidates():
-        if (d / base).is_file():
-            return d / base
-    return None
-
-
-def shipped_or_given(path: str | os.PathLike) -> Path:
-    """``path`` if it names a file, else the shipped config file of that name if there is one.
-
-    So ``surface_file:=surface_wet_patch.yaml`` finds the shipped floor from any directory; a
-    path that is neither is returned unchanged (the loader then says it does not exist).
-    """
-    p = Path(path)
-    if p.is_file():
-        return p
-    return shipped_config_file(p) or p
-
-
-def default_scenario_path() -> Path:
-    """Path of the shipped default scenario ``maneuver_fig14.yaml``.
-
-    Raises
-    ------
-    ValueError
-        When no candidate directory holds it (names the directories searched).
-    """
-    path = shipped_config_file(DEFAULT_SCENARIO_FILE)
-    if path is not None:
-        return path
-    candidates = [str(d) for d in config_dir_candidates()]
-    raise ValueError(f"default scenario {DEFAULT_SCENARIO_FILE} not found in {candidates}")

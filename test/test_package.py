@@ -14,7 +14,9 @@ EXECUTABLES = ["kinematics", "plant", "recorder", "replay", "maneuver", "vehicle
 
 
 @pytest.mark.parametrize(
-    "module", ["omni_vehicle.model", "omni_vehicle.bag", "omni_vehicle.scenario"]
+    "module",
+    ["omni_vehicle.model", "omni_vehicle.bag", "omni_vehicle.scenario", "omni_vehicle.config_files",
+     "omni_vehicle.pacing", "omni_vehicle.control"],
 )
 def test_ros_free_floor_does_not_import_rclpy(module):
     code = (

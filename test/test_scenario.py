@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 import yaml
 
-from omni_vehicle.scenario import Scenario, Segment, default_scenario_path, load_scenario
+from omni_vehicle.config_files import default_scenario_path
+from omni_vehicle.scenario import Scenario, Segment, load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 TOP_SPEED_MPS = 0.44704  # 1 mph, the paper's top speed

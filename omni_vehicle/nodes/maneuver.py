@@ -38,6 +38,7 @@ from rclpy.qos import QoSProfile
 from rclpy.task import Future
 from rclpy.time import Time
 
+from omni_vehicle.config_files import default_scenario_path
 from omni_vehicle.control.heading import (
     EVENT_ODOM,
     EVENT_STALE,
@@ -46,15 +47,11 @@ from omni_vehicle.control.heading import (
     is_finite_twist,
     scenario_command,
 )
-from omni_vehicle.ros.conversions import (
-    MessageError,
-    array_to_twist,
-    array_to_twist_stamped,
-    odometry_pose_from_cdr,
-)
+from omni_vehicle.ros._cdr import odometry_pose_from_cdr
+from omni_vehicle.ros.conversions import MessageError, array_to_twist, array_to_twist_stamped
 from omni_vehicle.ros.params import declare_config, ros_param
 from omni_vehicle.ros.runner import run_node
-from omni_vehicle.scenario import Scenario, default_scenario_path, load_scenario
+from omni_vehicle.scenario import Scenario, load_scenario
 
 
 @dataclasses.dataclass(frozen=True)

@@ -11,8 +11,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from omni_vehicle.config_files import shipped_or_given
 from omni_vehicle.ros.params import ConfigError, ros_param
-from omni_vehicle.scenario import shipped_or_given
 
 
 @dataclasses.dataclass(frozen=True)

@@ -51,7 +51,8 @@ from omni_vehicle.bag.batch import LogTimeBatch
 from omni_vehicle.bag.receipt_clock import ReceiptClock
 from omni_vehicle.bag.snapshot import ErrorEpisodes, SnapshotBuffer
 from omni_vehicle.bag.topic_filter import TopicFilter
-from omni_vehicle.ros.conversions import MessageError, clock_ns_from_cdr
+from omni_vehicle.ros._cdr import clock_ns_from_cdr
+from omni_vehicle.ros.conversions import MessageError
 from omni_vehicle.ros.msgtypes import import_message_type
 from omni_vehicle.ros.qos import qos_from_policies, qos_to_dict
 from omni_vehicle.ros.recorder_controls import RecorderControls

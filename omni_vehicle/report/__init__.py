@@ -105,8 +105,8 @@ def write_report(
         If ``bag_path`` is not a readable bag.
     """
     if vehicle is None:  # the vehicle the nodes use by default
+        from omni_vehicle.config_files import default_vehicle_file
         from omni_vehicle.model.vehicle import load_vehicle
-        from omni_vehicle.ros.params import default_vehicle_file
 
         vehicle = load_vehicle(default_vehicle_file())
     run = load_run(bag_path, topics=REPORT_TOPICS)

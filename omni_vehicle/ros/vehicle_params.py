@@ -1,7 +1,7 @@
 """The vehicle a node simulates: the ``vehicle_file`` parameter or ``vehicle.*`` parameters.
 
 ``vehicle_file`` "" means the shipped ``navy_vehicle.yaml``, found by the package's one rule for
-shipped config files (:func:`omni_vehicle.scenario.shipped_config_file`: the source tree's
+shipped config files (:func:`omni_vehicle.config_files.shipped_config_file`: the source tree's
 ``config/``, else ``share/omni_vehicle/config`` of an installed package). Re-exported by
 :mod:`omni_vehicle.ros.params`.
 """
@@ -10,20 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from omni_vehicle.config_files import DEFAULT_VEHICLE_FILE_NAME, default_vehicle_file
 from omni_vehicle.ros.errors import ConfigError
-from omni_vehicle.scenario import config_dir_candidates, shipped_config_file
-
-DEFAULT_VEHICLE_FILE_NAME = "navy_vehicle.yaml"
-
-
-def default_vehicle_file() -> Path:
-    """The shipped vehicle description ``navy_vehicle.yaml``.
-
-    Found like every shipped file (:func:`omni_vehicle.scenario.shipped_config_file`); if none
-    ships, the source tree's ``config/navy_vehicle.yaml``, so the loader's error names it.
-    """
-    found = shipped_config_file(DEFAULT_VEHICLE_FILE_NAME)
-    return found if found is not None else config_dir_candidates()[0] / DEFAULT_VEHICLE_FILE_NAME
 
 
 def load_vehicle_param(vehicle_file: str):

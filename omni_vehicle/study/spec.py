@@ -218,7 +218,7 @@ def vehicle_variant(base: dict, values: dict[str, Any], sizing: str) -> dict:
 # ---------------------------------------------------------------------------------- loading
 def default_vehicle_path() -> Path:
     """The shipped ``navy_vehicle.yaml``, from the same directories as the shipped scenarios."""
-    from omni_vehicle.scenario import config_dir_candidates
+    from omni_vehicle.config_files import config_dir_candidates
 
     for d in config_dir_candidates():
         if (d / "navy_vehicle.yaml").is_file():
@@ -256,7 +256,7 @@ def _shape_like(path: str, base_value: Any, value: Any, where: str) -> Any:
 
 def scenario_path(name: str, base_dir: Path | None) -> Path:
     """A scenario name (``fig14`` -> config/maneuver_fig14.yaml) or a path, as a Path."""
-    from omni_vehicle.scenario import config_dir_candidates
+    from omni_vehicle.config_files import config_dir_candidates
 
     p = Path(name)
     if p.suffix in (".yaml", ".yml"):

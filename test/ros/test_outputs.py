@@ -13,10 +13,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from omni_vehicle.interfaces import TRACTION_FIELDS, TRACTION_ROW_FIELDS
+from omni_vehicle.ros._cdr import joint_state_template, odometry_template
 from omni_vehicle.ros.conversions import (
     JointLayout,
-    joint_state_template,
-    odometry_template,
     odometry_to_arrays,
     stamp_to_ns,
     traction_from_msg,

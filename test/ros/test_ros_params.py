@@ -176,7 +176,11 @@ def test_broken_vehicle_in_parameters_file_fails_at_start_up(ros_context, tmp_pa
 
 
 def test_the_vehicle_file_is_found_by_the_one_rule_of_shipped_config_files(tmp_path):
-    from omni_vehicle.scenario import default_scenario_path, shipped_config_file, shipped_or_given
+    from omni_vehicle.config_files import (
+        default_scenario_path,
+        shipped_config_file,
+        shipped_or_given,
+    )
 
     assert default_vehicle_file() == shipped_config_file("navy_vehicle.yaml")
     assert default_scenario_path() == shipped_config_file("maneuver_fig14.yaml")
