@@ -24,30 +24,57 @@ node's own parser (:func:`omni_vehicle.ros.conversions.twist_from_cdr`), and so 
 whose steady-state wheel speed exceeds a wheel motor's limit (the vehicle file's, the limit the
 kinematics node enforces by default). Every refusal is counted by reason
 (:attr:`FoxgloveBridge.rejected`) and logged with a throttle; a bad frame never stops the
-bridge.
+bridge. The rules live in :class:`omni_vehicle.foxglove.teleop.TeleopGate`.
+
+Cost per message: like foxglove_bridge, every subscribed topic (``/clock`` included) is
+forwarded at its full rate, nothing decimated. A bridged topic's raw subscription calls the SDK
+channel's ``log`` directly (no Python frame between the executor and the SDK, which stamps the
+message with the system time; under ``use_sim_time`` a small Python callback stamps it with the
+node's clock). The topics the frames and the scene are drawn from only keep their latest bytes;
+they are decoded at ``tf_rate_hz`` / ``scene_rate_hz``, not per message.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import threading
-import time
 
 import numpy as np
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
 from omni_vehicle.bag.schema import canonical_type_name, schema_text
-from omni_vehicle.interfaces import SUITE_TOPICS, TRACTION_ROW_FIELDS, joint_names
-from omni_vehicle.ros.conversions import MessageError, odometry_pose_from_cdr, twist_from_cdr
+from omni_vehicle.foxglove.latest import DRAWN_FROM, KEPT, LatestMessages
+from omni_vehicle.foxglove.messages import FrameTransformsBuilder, scene_update
+from omni_vehicle.foxglove.teleop import (
+    TELEOP_SCHEMAS,
+    TELEOP_TOPIC,
+    TeleopGate,
+    steady_wheel_speed_radps,
+    twist_from_json,
+)
+from omni_vehicle.interfaces import SUITE_TOPICS, TRACTION_ROW_FIELDS
+from omni_vehicle.ros.conversions import MessageError, twist_from_cdr
 from omni_vehicle.ros.diagnostics import ThrottledWarnings
 from omni_vehicle.ros.params import ConfigError, declare_config, load_node_vehicle, ros_param
 from omni_vehicle.ros.runner import run_node
 from omni_vehicle.ros.viz import LATCHED_QOS
-from omni_vehicle.viz.frames import static_transforms, vehicle_transforms
+from omni_vehicle.viz.frames import static_transforms
 from omni_vehicle.viz.scene import CommandedPath, scene_markers
+
+__all__ = [
+    "DEFAULT_TOPICS",
+    "TELEOP_SCHEMAS",
+    "TELEOP_TOPIC",
+    "FoxgloveBridge",
+    "FoxgloveConfig",
+    "is_loopback",
+    "main",
+    "scene_update",
+    "steady_wheel_speed_radps",
+    "twist_from_json",
+]
 
 #: Topics bridged by default, with their types (relative names resolve in the node's namespace).
 DEFAULT_TOPICS: dict[str, str] = {
@@ -65,15 +92,6 @@ DEFAULT_TOPICS: dict[str, str] = {
 }
 assert set(SUITE_TOPICS) <= set(DEFAULT_TOPICS)
 
-TELEOP_TOPIC = "cmd_vel"
-TELEOP_SCHEMAS = ("geometry_msgs/msg/Twist", "geometry_msgs/Twist")
-#: What the frames and the scene are drawn from (subscribed while /tf or /scene is).
-_DRAWN_FROM = {
-    "odom": "nav_msgs/msg/Odometry",
-    "joint_states": "sensor_msgs/msg/JointState",
-    "traction": "std_msgs/msg/Float64MultiArray",
-    "cmd_vel": "geometry_msgs/msg/Twist",
-}
 _UTIL = TRACTION_ROW_FIELDS.index("traction_utilization")
 _ROLL = TRACTION_ROW_FIELDS.index("lambda_roll_N")
 _LAT = TRACTION_ROW_FIELDS.index("lambda_lat_N")
@@ -146,36 +164,6 @@ def is_loopback(host: str) -> bool:
         return False
 
 
-def steady_wheel_speed_radps(vehicle, twist_body) -> np.ndarray:
-    """Wheel rate of each pod once its caster has aligned with the commanded twist, rad/s (N,):
-    the speed of the steering axis over the wheel radius (the caster trails behind it)."""
-    vx, vy, w = (float(v) for v in twist_body)
-    out = np.empty(vehicle.n_pods)
-    for i, pod in enumerate(vehicle.pods):
-        sx, sy = pod.position_m
-        out[i] = math.hypot(vx - w * sy, vy + w * sx) / pod.wheel_radius_m
-    return out
-
-
-def twist_from_json(data: bytes) -> np.ndarray:
-    """(v_x, v_y, omega) of a JSON ``{"linear": {...}, "angular": {...}}`` Twist.
-
-    Raises
-    ------
-    MessageError
-        Not such an object, or a non-finite / non-numeric component.
-    """
-    try:
-        msg = json.loads(bytes(data).decode("utf-8"))
-        lin, ang = msg.get("linear", {}), msg.get("angular", {})
-        values = [float(lin.get(k, 0.0)) for k in "xyz"] + [float(ang.get(k, 0.0)) for k in "xyz"]
-    except (ValueError, TypeError, AttributeError, UnicodeDecodeError) as exc:
-        raise MessageError(f"not a JSON geometry_msgs/Twist: {exc}") from None
-    if not all(math.isfinite(v) for v in values):
-        raise MessageError("non-finite field(s) in a JSON Twist")
-    return np.array([values[0], values[1], values[5]])
-
-
 class _Listener:
     """The SDK's server callbacks (they run on the SDK's threads: only counters and a publish)."""
 
@@ -189,10 +177,11 @@ class _Listener:
         self._bridge._on_client_subscription(channel.topic, -1)
 
     def on_client_advertise(self, client, channel) -> None:
-        self._bridge._on_client_advertise(client.id, channel)
+        self._bridge._teleop.advertise(client.id, channel.id, channel.topic, channel.schema_name,
+                                       channel.encoding)
 
     def on_client_unadvertise(self, client, client_channel_id: int) -> None:
-        self._bridge._client_channels.pop((client.id, client_channel_id), None)
+        self._bridge._teleop.unadvertise(client.id, client_channel_id)
 
     def on_message_data(self, client, client_channel_id: int, data: bytes) -> None:
         self._bridge._on_client_message(client.id, client_channel_id, data)
@@ -225,28 +214,24 @@ class FoxgloveBridge(Node):
         from foxglove.channels import FrameTransformsChannel, SceneUpdateChannel
         from foxglove.websocket import Capability
 
+        from omni_vehicle.nodes.recorder import import_message_type
+
         cfg = declare_config(self, FoxgloveConfig)
         self._config = cfg
         self._vehicle = load_node_vehicle(self, cfg.vehicle_file)
         self._warnings = ThrottledWarnings(self.get_logger())
         self._lock = threading.Lock()
-        self._rejected: dict[str, int] = {}
-        self._forwarded = 0
-        self._client_channels: dict[tuple[int, int], str] = {}  # -> encoding, accepted only
         self._subscribed: dict[str, int] = {}
-        self._last_teleop_s = -math.inf
-        self._joint_index = None
-        self._pose = None
-        self._joints = None  # (beta, phi)
-        self._joints_raw = None  # latest joint_states bytes not decoded yet
-        self._traction = None
-        self._traction_raw = None
+        self._teleop = TeleopGate(
+            self._vehicle, cfg.teleop_max_rate_hz,
+            on_reject=lambda reason, text: self._warnings.warn(
+                f"teleop_{reason}", f"client message refused: {text}"))
+        # decoded at the frames' and the scene's rates, not per message
+        self._latest = LatestMessages(self._vehicle.n_pods, on_error=self._warnings.warn)
         self._path = CommandedPath()
 
         self._fox_context = foxglove.Context()
         self._channels = {}
-        from omni_vehicle.nodes.recorder import import_message_type
-
         # ROS subscriptions exist only while something needs them (see _reconcile): a bridge
         # nobody watches must not make the plant build odom, traction or markers.
         self._sources: dict[str, tuple] = {}  # topic -> (class, qos)
@@ -267,8 +252,10 @@ class FoxgloveBridge(Node):
             self._sources[topic] = (cls, qos)
         self._tf_channel = FrameTransformsChannel("/tf", context=self._fox_context)
         self._scene_channel = SceneUpdateChannel("/scene", context=self._fox_context)
-        self._static = static_transforms(self._vehicle, cfg.base_frame_id)
-        for topic, cls_name in _DRAWN_FROM.items():
+        self._frames = FrameTransformsBuilder(
+            self._vehicle, static_transforms(self._vehicle, cfg.base_frame_id),
+            odom_frame=cfg.odom_frame_id, base_frame=cfg.base_frame_id)
+        for topic, cls_name in DRAWN_FROM.items():
             if topic not in self._sources:  # still needed for the frames and the scene
                 self._sources[topic] = (import_message_type(cls_name), QoSProfile(depth=10))
 
@@ -317,13 +304,12 @@ class FoxgloveBridge(Node):
     def rejected(self) -> dict[str, int]:
         """Refused client messages by reason (``malformed``, ``non_finite``, ``out_of_limits``,
         ``rate_limited``, ``channel``: not the accepted cmd_vel channel)."""
-        with self._lock:
-            return dict(self._rejected)
+        return self._teleop.rejected
 
     @property
     def forwarded_commands(self) -> int:
         """Client cmd_vel messages published."""
-        return self._forwarded
+        return self._teleop.forwarded
 
     def destroy_node(self):
         server = getattr(self, "_server", None)
@@ -354,117 +340,66 @@ class FoxgloveBridge(Node):
         for topic in needed - set(self._ros_subs):
             cls, qos = self._sources[topic]
             self._ros_subs[topic] = self.create_subscription(
-                cls, topic, self._forwarder(topic, self._channels.get(topic)), qos, raw=True)
+                cls, topic, self._callback(topic, self._channels.get(topic)), qos, raw=True)
         for topic in set(self._ros_subs) - needed:
             self.destroy_subscription(self._ros_subs.pop(topic))
 
-    def _forwarder(self, topic: str, channel):
-        keep = topic in ("odom", "joint_states", "traction", "cmd_vel")
-        # The node clock costs microseconds a call; off sim time it is the system clock.
+    def _callback(self, topic: str, channel):
+        """The raw subscription's callback: the SDK channel's own ``log`` where nothing else is
+        needed (the executor calls the SDK without a Python frame; the SDK stamps the message
+        with the system time, as ``time.time_ns()``), else a closure that also keeps the bytes.
+        """
+        log = channel.base.log if channel is not None else None
         sim_time = self.get_parameter("use_sim_time").value
+        if topic not in DRAWN_FROM and not sim_time:
+            return log
         clock = self.get_clock()
+        raw = self._latest.raw
+        on_cmd_vel = self._on_cmd_vel if topic == "cmd_vel" else None
+        keep = topic in KEPT
 
         def forward(data: bytes) -> None:
-            if channel is not None and channel.has_sinks():
-                now = clock.now().nanoseconds if sim_time else time.time_ns()
-                channel.log(bytes(data), log_time=now)
+            if log is not None:
+                log(data, clock.now().nanoseconds if sim_time else None)
             if keep:
-                self._keep(topic, data)
+                raw[topic] = data  # LatestMessages.keep, without the call
+            elif on_cmd_vel is not None:
+                on_cmd_vel(data)
 
         return forward
 
-    def _keep(self, topic: str, data: bytes) -> None:
+    def _on_cmd_vel(self, data: bytes) -> None:
+        pose = self._latest.pose()
+        if pose is None:
+            return
         try:
-            if topic == "odom":
-                self._pose = odometry_pose_from_cdr(data)
-            elif topic == "cmd_vel":
-                if self._pose is not None:
-                    self._path.add(self.get_clock().now().nanoseconds * 1e-9,
-                                   twist_from_cdr(data), self._pose)
-            elif topic == "joint_states":
-                self._joints_raw = data  # decoded only when frames or the scene are built
-            elif topic == "traction":
-                self._traction_raw = data
+            self._path.add(self.get_clock().now().nanoseconds * 1e-9, twist_from_cdr(data), pose)
         except (MessageError, ValueError, TypeError) as exc:
-            self._warnings.warn(topic, f"{topic} not drawn: {exc}")
-
-    def _latest_joints(self):
-        """(beta, phi) of the latest joint_states, decoded once per message; None if none."""
-        data = self._joints_raw
-        if data is not None:
-            from rclpy.serialization import deserialize_message
-            from sensor_msgs.msg import JointState
-
-            self._joints_raw = None
-            try:
-                self._joints = self._read_joints(deserialize_message(bytes(data), JointState))
-            except (MessageError, ValueError, TypeError) as exc:
-                self._warnings.warn("joint_states", f"joint_states not drawn: {exc}")
-        return self._joints
-
-    def _latest_traction(self):
-        data = self._traction_raw
-        if data is not None:
-            from rclpy.serialization import deserialize_message
-            from std_msgs.msg import Float64MultiArray
-
-            from omni_vehicle.ros.conversions import traction_from_msg
-
-            self._traction_raw = None
-            try:
-                self._traction = traction_from_msg(deserialize_message(bytes(data),
-                                                                       Float64MultiArray))
-            except (MessageError, ValueError, TypeError) as exc:
-                self._warnings.warn("traction", f"traction not drawn: {exc}")
-        return self._traction
-
-    def _read_joints(self, msg):
-        n = self._vehicle.n_pods
-        names = list(msg.name)
-        if self._joint_index is None or self._joint_index[0] != names:
-            try:
-                index = [names.index(j) for j in joint_names(n)]
-            except ValueError:
-                raise MessageError(f"joint_states lacks the joints of {n} pods") from None
-            self._joint_index = (names, np.array(index))
-        pos = np.asarray(msg.position, dtype=float)[self._joint_index[1]]
-        return pos[0::2], pos[1::2]
+            self._warnings.warn("cmd_vel", f"cmd_vel not drawn: {exc}")
 
     def _publish_tf(self) -> None:
-        if self._pose is None or not self._tf_channel.has_sinks():
+        if not self._tf_channel.has_sinks():
             return
-        joints = self._latest_joints()
-        if joints is None:
+        pose, joints = self._latest.pose(), self._latest.joints()
+        if pose is None or joints is None:
             return
-        from foxglove.messages import FrameTransform, FrameTransforms, Quaternion, Vector3
-
-        tfs = self._static + vehicle_transforms(
-            self._vehicle, self._pose, *joints, odom_frame=self._config.odom_frame_id,
-            base_frame=self._config.base_frame_id)
-        self._tf_channel.log(FrameTransforms(transforms=[
-            FrameTransform(parent_frame_id=t.parent, child_frame_id=t.child,
-                           translation=Vector3(x=t.translation[0], y=t.translation[1],
-                                               z=t.translation[2]),
-                           rotation=Quaternion(x=t.rotation[0], y=t.rotation[1], z=t.rotation[2],
-                                               w=t.rotation[3]))
-            for t in tfs
-        ]))
+        self._tf_channel.log(self._frames.build(pose, *joints))
 
     def _on_scene_timer(self) -> None:
-        if self._pose is None or not self._scene_channel.has_sinks():
+        if not self._scene_channel.has_sinks():
             return
-        joints = self._latest_joints()
-        if joints is None:
+        pose, joints = self._latest.pose(), self._latest.joints()
+        if pose is None or joints is None:
             return
         n = self._vehicle.n_pods
-        table = self._latest_traction()
+        table = self._latest.traction()
         if table is None or table.shape[0] != n:
             table = np.zeros((n, len(TRACTION_ROW_FIELDS)))
         sliding = None  # rows of older plants (and bags) have no sliding column
         if "sliding" in TRACTION_ROW_FIELDS and table.shape[1] == len(TRACTION_ROW_FIELDS):
             sliding = table[:, TRACTION_ROW_FIELDS.index("sliding")] > 0.5
         markers = scene_markers(
-            self._vehicle, self._pose, joints[0], table[:, _ROLL], table[:, _LAT],
+            self._vehicle, pose, joints[0], table[:, _ROLL], table[:, _LAT],
             table[:, _UTIL], sliding=sliding,
             path_xy=self._path.points(self.get_clock().now().nanoseconds * 1e-9))
         self._scene_channel.log(scene_update(markers, self._config.odom_frame_id))
@@ -474,100 +409,19 @@ class FoxgloveBridge(Node):
         with self._lock:
             self._subscribed[topic] = self._subscribed.get(topic, 0) + delta
 
-    def _reject(self, reason: str, text: str) -> None:
-        with self._lock:
-            self._rejected[reason] = self._rejected.get(reason, 0) + 1
-        self._warnings.warn(f"teleop_{reason}", f"client message refused: {text}")
-
-    def _on_client_advertise(self, client_id: int, channel) -> None:
-        topic = channel.topic.lstrip("/")
-        if topic != TELEOP_TOPIC or channel.schema_name not in TELEOP_SCHEMAS or (
-            channel.encoding not in ("cdr", "json")
-        ):
-            self._reject("channel", f"client channel {channel.topic!r} ({channel.schema_name}, "
-                         f"{channel.encoding}): only cmd_vel geometry_msgs/msg/Twist is accepted")
-            return
-        self._client_channels[(client_id, channel.id)] = channel.encoding
-
     def _on_client_message(self, client_id: int, channel_id: int, data: bytes) -> None:
-        encoding = self._client_channels.get((client_id, channel_id))
-        if encoding is None or self._teleop_pub is None:
-            self._reject("channel", f"data on client channel {channel_id}, not an accepted cmd_vel")
+        if self._teleop_pub is None:
+            self._teleop.refuse("channel",
+                                f"data on client channel {channel_id}, not an accepted cmd_vel")
             return
-        try:
-            twist = twist_from_json(data) if encoding == "json" else twist_from_cdr(data)
-        except MessageError as exc:
-            reason = "non_finite" if "non-finite" in str(exc) else "malformed"
-            self._reject(reason, str(exc))
+        twist = self._teleop.admit(client_id, channel_id, data)
+        if twist is None:
             return
-        except Exception as exc:  # noqa: BLE001 - never let a client's bytes stop the bridge
-            self._reject("malformed", f"undecodable cmd_vel ({exc})")
-            return
-        speeds = steady_wheel_speed_radps(self._vehicle, twist)
-        limits = np.array([p.wheel_motor.speed_radps for p in self._vehicle.pods])
-        if np.any(speeds > limits):
-            self._reject("out_of_limits", f"cmd_vel {twist.tolist()} needs wheel speeds up to "
-                         f"{speeds.max():.2f} rad/s, above the motor limit {limits.min():g}")
-            return
-        now = time.monotonic()
-        with self._lock:
-            if now - self._last_teleop_s < 1.0 / self._config.teleop_max_rate_hz:
-                self._rejected["rate_limited"] = self._rejected.get("rate_limited", 0) + 1
-                return
-            self._last_teleop_s = now
-            self._forwarded += 1
         from geometry_msgs.msg import Twist
 
         msg = Twist()
         msg.linear.x, msg.linear.y, msg.angular.z = (float(v) for v in twist)
         self._teleop_pub.publish(msg)
-
-
-def scene_update(markers, frame_id: str):
-    """A ``foxglove.SceneUpdate`` of :class:`omni_vehicle.viz.scene.Marker` s: one entity per
-    marker, id ``<ns>/<id>`` (stable, so the app replaces them)."""
-    from foxglove.messages import (
-        ArrowPrimitive,
-        Color,
-        CylinderPrimitive,
-        LinePrimitive,
-        LinePrimitiveLineType,
-        Point3,
-        Pose,
-        Quaternion,
-        SceneEntity,
-        SceneUpdate,
-        Vector3,
-    )
-
-    entities = []
-    for m in markers:
-        color = Color(r=m.color[0], g=m.color[1], b=m.color[2], a=m.color[3])
-        kw = {}
-        if m.kind == "line_strip":
-            kw["lines"] = [LinePrimitive(
-                type=LinePrimitiveLineType.LineStrip, thickness=m.scale[0], color=color,
-                points=[Point3(x=p[0], y=p[1], z=p[2]) for p in m.points])]
-        elif m.kind == "arrow":
-            (x0, y0, z0), (x1, y1, z1) = m.points
-            length = math.hypot(x1 - x0, y1 - y0)
-            yaw = math.atan2(y1 - y0, x1 - x0)
-            head = min(m.scale[2], 0.5 * length)
-            kw["arrows"] = [ArrowPrimitive(
-                pose=Pose(position=Vector3(x=x0, y=y0, z=z0),
-                          orientation=Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * yaw),
-                                                 w=math.cos(0.5 * yaw))),
-                shaft_length=max(length - head, 0.0), shaft_diameter=m.scale[0],
-                head_length=head, head_diameter=m.scale[1], color=color)]
-        else:  # cylinder
-            q = m.orientation
-            kw["cylinders"] = [CylinderPrimitive(
-                pose=Pose(position=Vector3(x=m.position[0], y=m.position[1], z=m.position[2]),
-                          orientation=Quaternion(x=q[0], y=q[1], z=q[2], w=q[3])),
-                size=Vector3(x=m.scale[0], y=m.scale[1], z=m.scale[2]), bottom_scale=1.0,
-                top_scale=1.0, color=color)]
-        entities.append(SceneEntity(frame_id=frame_id, id=f"{m.ns}/{m.id}", **kw))
-    return SceneUpdate(entities=entities)
 
 
 def main(args: list[str] | None = None) -> int:

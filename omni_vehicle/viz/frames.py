@@ -103,6 +103,46 @@ def joint_origins(vehicle) -> list[tuple[tuple[float, float, float], float, tupl
     ]
 
 
+class FrameTree:
+    """The frame tree of one vehicle, its fixed parts computed once.
+
+    :func:`vehicle_transforms` builds one of these per call; a caller drawing the frames at a
+    steady rate (the Foxglove bridge's ``/tf``) keeps one and calls :meth:`transforms`.
+
+    Parameters
+    ----------
+    vehicle : omni_vehicle.model.Vehicle
+    odom_frame, base_frame : str
+        Names of the world and body frames.
+    """
+
+    def __init__(self, vehicle, *, odom_frame: str = "odom", base_frame: str = "base_link"):
+        self.n_pods = vehicle.n_pods
+        self.odom_frame = odom_frame
+        self.base_frame = base_frame
+        self._pods = [
+            (pod_link(i), wheel_link(i), steer_xyz, alpha, wheel_xyz)
+            for i, (steer_xyz, alpha, wheel_xyz) in enumerate(joint_origins(vehicle))
+        ]
+
+    def transforms(self, pose_world, beta, phi) -> list[Transform]:
+        """The moving frames at one instant (see :func:`vehicle_transforms`)."""
+        pose = np.asarray(pose_world, dtype=float).reshape(3)
+        beta = np.asarray(beta, dtype=float).reshape(self.n_pods).tolist()
+        phi = np.asarray(phi, dtype=float).reshape(self.n_pods).tolist()
+        base = self.base_frame
+        out = [
+            Transform(self.odom_frame, base, (float(pose[0]), float(pose[1]), 0.0),
+                      yaw_quaternion(float(pose[2])))
+        ]
+        for (pod, wheel, steer_xyz, alpha, wheel_xyz), b, p in zip(
+            self._pods, beta, phi, strict=True
+        ):
+            out.append(Transform(base, pod, steer_xyz, yaw_quaternion(alpha + b)))
+            out.append(Transform(pod, wheel, wheel_xyz, pitch_quaternion(p)))
+        return out
+
+
 def vehicle_transforms(
     vehicle,
     pose_world,
@@ -128,19 +168,8 @@ def vehicle_transforms(
     list of Transform
         1 + 2N transforms, parents before children.
     """
-    pose = np.asarray(pose_world, dtype=float).reshape(3)
-    beta = np.asarray(beta, dtype=float).reshape(vehicle.n_pods)
-    phi = np.asarray(phi, dtype=float).reshape(vehicle.n_pods)
-    out = [
-        Transform(odom_frame, base_frame, (float(pose[0]), float(pose[1]), 0.0),
-                  yaw_quaternion(float(pose[2])))
-    ]
-    for i, (steer_xyz, alpha, wheel_xyz) in enumerate(joint_origins(vehicle)):
-        out.append(Transform(base_frame, pod_link(i), steer_xyz,
-                             yaw_quaternion(alpha + float(beta[i]))))
-        out.append(Transform(pod_link(i), wheel_link(i), wheel_xyz,
-                             pitch_quaternion(float(phi[i]))))
-    return out
+    tree = FrameTree(vehicle, odom_frame=odom_frame, base_frame=base_frame)
+    return tree.transforms(pose_world, beta, phi)
 
 
 def joint_of_child(child: str, n_pods: int) -> str | None:
