@@ -27,11 +27,12 @@ kinematics node enforces by default). Every refusal is counted by reason
 bridge. The rules live in :class:`omni_vehicle.foxglove.teleop.TeleopGate`.
 
 Cost per message: like foxglove_bridge, every subscribed topic (``/clock`` included) is
-forwarded at its full rate, nothing decimated. A bridged topic's raw subscription calls the SDK
-channel's ``log`` directly (no Python frame between the executor and the SDK, which stamps the
-message with the system time; under ``use_sim_time`` a small Python callback stamps it with the
-node's clock). The topics the frames and the scene are drawn from only keep their latest bytes;
-they are decoded at ``tf_rate_hz`` / ``scene_rate_hz``, not per message.
+forwarded at its full rate, nothing decimated. The ROS subscriptions belong to a second node that
+no executor spins (``<name>_sources``); a 50 Hz timer takes all their queued messages at once
+and logs the CDR bytes on the SDK channels, stamped with the time DDS received them. The topics
+the frames and the scene are drawn from only keep their latest bytes
+(:class:`omni_vehicle.foxglove.latest.LatestMessages`), decoded at ``tf_rate_hz`` /
+``scene_rate_hz``, not per message.
 """
 
 from __future__ import annotations
@@ -92,6 +93,10 @@ DEFAULT_TOPICS: dict[str, str] = {
 }
 assert set(SUITE_TOPICS) <= set(DEFAULT_TOPICS)
 
+#: Rate at which the queued ROS messages are taken and forwarded (wall time), Hz.
+DRAIN_RATE_HZ = 50.0
+#: Queue of each bridged subscription: 1 s of a 100 Hz topic, 0.1 s of a 1 kHz /clock.
+DRAIN_QOS_DEPTH = 100
 _UTIL = TRACTION_ROW_FIELDS.index("traction_utilization")
 _ROLL = TRACTION_ROW_FIELDS.index("lambda_roll_N")
 _LAT = TRACTION_ROW_FIELDS.index("lambda_lat_N")
@@ -235,7 +240,8 @@ class FoxgloveBridge(Node):
         # ROS subscriptions exist only while something needs them (see _reconcile): a bridge
         # nobody watches must not make the plant build odom, traction or markers.
         self._sources: dict[str, tuple] = {}  # topic -> (class, qos)
-        self._ros_subs: dict[str, object] = {}
+        self._ros_subs: dict[str, tuple] = {}  # topic -> (subscription, sink)
+        self._source_node = None  # holds the subscriptions, never spun (see _drain)
         self._by_name: dict[str, str] = {}  # resolved channel topic -> topic
         for topic, msgtype in topics.items():
             cls = import_message_type(msgtype)
@@ -248,7 +254,8 @@ class FoxgloveBridge(Node):
             self._channels[topic] = foxglove.Channel(name, schema=schema, message_encoding="cdr",
                                                      context=self._fox_context)
             self._by_name[name] = topic
-            qos = LATCHED_QOS if topic == "robot_description" else QoSProfile(depth=10)
+            qos = LATCHED_QOS if topic == "robot_description" else QoSProfile(
+                depth=DRAIN_QOS_DEPTH)
             self._sources[topic] = (cls, qos)
         self._tf_channel = FrameTransformsChannel("/tf", context=self._fox_context)
         self._scene_channel = SceneUpdateChannel("/scene", context=self._fox_context)
@@ -257,7 +264,8 @@ class FoxgloveBridge(Node):
             odom_frame=cfg.odom_frame_id, base_frame=cfg.base_frame_id)
         for topic, cls_name in DRAWN_FROM.items():
             if topic not in self._sources:  # still needed for the frames and the scene
-                self._sources[topic] = (import_message_type(cls_name), QoSProfile(depth=10))
+                self._sources[topic] = (import_message_type(cls_name),
+                                        QoSProfile(depth=DRAIN_QOS_DEPTH))
 
         self._teleop_pub = None
         capabilities = []
@@ -287,6 +295,7 @@ class FoxgloveBridge(Node):
                               f"{exc} (is the port in use? set port)") from None
         self.create_timer(1.0 / cfg.scene_rate_hz, self._on_scene_timer)
         self.create_timer(0.2, self._reconcile)
+        self.create_timer(1.0 / DRAIN_RATE_HZ, self._drain)
         self.create_timer(1.0 / cfg.tf_rate_hz, self._publish_tf)
         self.get_logger().info(
             f"Foxglove WebSocket server on ws://{cfg.host}:{self._server.port} "
@@ -316,6 +325,9 @@ class FoxgloveBridge(Node):
         if server is not None:
             server.stop()
             self._server = None
+        if getattr(self, "_source_node", None) is not None:
+            self._source_node.destroy_node()
+            self._source_node = None
         return super().destroy_node()
 
     @property
@@ -337,36 +349,56 @@ class FoxgloveBridge(Node):
     def _reconcile(self) -> None:
         """Subscribe the topics a client (or the frames and scene) needs; drop the others."""
         needed = self._needed()
+        if needed and self._source_node is None:
+            # A node no executor spins: its subscriptions only queue messages (depth
+            # DRAIN_QOS_DEPTH), which _drain takes in batches. Own arguments only, so the
+            # bridge's resolved (already remapped) names are not remapped twice.
+            self._source_node = Node(f"{self.get_name()}_sources",
+                                     namespace=self.get_namespace(), context=self.context,
+                                     use_global_arguments=False, enable_rosout=False,
+                                     start_parameter_services=False)
         for topic in needed - set(self._ros_subs):
             cls, qos = self._sources[topic]
-            self._ros_subs[topic] = self.create_subscription(
-                cls, topic, self._callback(topic, self._channels.get(topic)), qos, raw=True)
+            sub = self._source_node.create_subscription(
+                cls, self.resolve_topic_name(topic), _never_called, qos, raw=True)
+            self._ros_subs[topic] = (sub, self._sink(topic, self._channels.get(topic)))
         for topic in set(self._ros_subs) - needed:
-            self.destroy_subscription(self._ros_subs.pop(topic))
+            self._source_node.destroy_subscription(self._ros_subs.pop(topic)[0])
 
-    def _callback(self, topic: str, channel):
-        """The raw subscription's callback: the SDK channel's own ``log`` where nothing else is
-        needed (the executor calls the SDK without a Python frame; the SDK stamps the message
-        with the system time, as ``time.time_ns()``), else a closure that also keeps the bytes.
+    def _drain(self) -> None:
+        """Take every queued message of every subscription and hand it to its sink.
+
+        The executor's per-message dispatch (an event, then a Python call per message, about
+        600 a second with everything subscribed) was most of the bridge's CPU; one timer
+        taking the plant's whole period at once costs a fraction. Nothing is dropped within
+        the queue depth; a message waits at most one drain period (20 ms).
         """
+        for sub, sink in list(self._ros_subs.values()):
+            take, cls = sub.handle.take_message, sub.msg_type
+            while (taken := take(cls, True)) is not None:
+                sink(*taken)
+
+    def _sink(self, topic: str, channel):
+        """``sink(data, info)`` for one taken message: log it on its channel, stamped with the
+        time DDS received it (the node's clock under ``use_sim_time``), and keep what the
+        frames and the scene are drawn from."""
         log = channel.base.log if channel is not None else None
         sim_time = self.get_parameter("use_sim_time").value
-        if topic not in DRAWN_FROM and not sim_time:
-            return log
         clock = self.get_clock()
         raw = self._latest.raw
         on_cmd_vel = self._on_cmd_vel if topic == "cmd_vel" else None
         keep = topic in KEPT
 
-        def forward(data: bytes) -> None:
+        def sink(data: bytes, info: dict) -> None:
             if log is not None:
-                log(data, clock.now().nanoseconds if sim_time else None)
+                log(data, clock.now().nanoseconds if sim_time
+                    else info.get("received_timestamp") or None)
             if keep:
                 raw[topic] = data  # LatestMessages.keep, without the call
             elif on_cmd_vel is not None:
                 on_cmd_vel(data)
 
-        return forward
+        return sink
 
     def _on_cmd_vel(self, data: bytes) -> None:
         pose = self._latest.pose()
@@ -422,6 +454,10 @@ class FoxgloveBridge(Node):
         msg = Twist()
         msg.linear.x, msg.linear.y, msg.angular.z = (float(v) for v in twist)
         self._teleop_pub.publish(msg)
+
+
+def _never_called(data) -> None:  # the source node is never spun
+    raise AssertionError("the Foxglove bridge's source node must not be spun")
 
 
 def main(args: list[str] | None = None) -> int:

@@ -252,6 +252,8 @@ class CommandedPath:
         from omni_vehicle.report.trajectory import integrate_twist
 
         rows = self._queue
+        if not rows:  # nothing new: integrating the last command alone adds no point
+            return
         if self._last is not None:
             rows = [(self._last[0], *self._last[1])] + rows
         if not rows:
