@@ -5,7 +5,9 @@ windows of equal length, side by side in one run: without the bridge, with a bri
 one WebSocket client subscribed to every channel it advertises (all bridged topics, ``/tf``,
 ``/scene``), and without it again. Per window: the plant's step overruns (from its
 ``/diagnostics`` counter), the plant's CPU share, and in the bridge window the bridge's CPU share
-(``/proc/<pid>/stat``) and the frames and bytes the client received. Target (issue 15): the bridge
+(``/proc/<pid>/stat``), split by thread name (``python``: the executor's thread, where the
+bridge's own code runs; ``dds.*``: Fast DDS's receive threads; ``tokio-rt-worker``: the SDK's
+WebSocket server), and the frames and bytes the client received. Target (issue 15): the bridge
 <= 10 % of one core, and no more plant overruns than without it.
 
 Run ``omni-vehicle bench --only foxglove``; :func:`bench_results` returns the numbers, with the
@@ -26,6 +28,22 @@ import time
 from omni_vehicle.benchmarks.plant import REPO, _cpu_seconds, _ros_env, host_speed_model_step_us
 
 BRIDGE_CPU_TARGET_PCT = 10.0
+
+
+def _thread_cpu_seconds(pid: int) -> dict[str, float]:
+    """User + system CPU time of each thread of a process by thread name (digits dropped), s."""
+    from pathlib import Path
+
+    out: dict[str, float] = {}
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            name = (task / "comm").read_text().strip().rstrip("0123456789-.")
+            fields = (task / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:  # the thread ended
+            continue
+        ticks = int(fields[11]) + int(fields[12])
+        out[name] = out.get(name, 0.0) + ticks / os.sysconf("SC_CLK_TCK")
+    return out
 
 
 def _free_port() -> int:
@@ -134,6 +152,7 @@ def bench_results(window_s: float = 10.0, warmup_s: float = 4.0) -> dict:
         o0 = overruns["value"]
         t0, c0 = time.monotonic(), _cpu_seconds(plant.pid)
         e0 = _cpu_seconds(extra_pid) if extra_pid else 0.0
+        th0 = _thread_cpu_seconds(extra_pid) if extra_pid else {}
         spin(window_s)
         t1, c1 = time.monotonic(), _cpu_seconds(plant.pid)
         results[f"{label}_plant_overruns"] = (overruns["value"] or 0) - (o0 or 0)
@@ -141,6 +160,10 @@ def bench_results(window_s: float = 10.0, warmup_s: float = 4.0) -> dict:
         if extra_pid:
             results[f"{label}_bridge_cpu_pct"] = round(
                 100.0 * (_cpu_seconds(extra_pid) - e0) / (t1 - t0), 2)
+            th1 = _thread_cpu_seconds(extra_pid)
+            results[f"{label}_bridge_threads_cpu_pct"] = {
+                name: round(100.0 * (sec - th0.get(name, 0.0)) / (t1 - t0), 1)
+                for name, sec in sorted(th1.items()) if sec > th0.get(name, 0.0)}
 
     client = None
     try:

@@ -38,6 +38,7 @@ the frames and the scene are drawn from only keep their latest bytes
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import threading
 
@@ -64,18 +65,8 @@ from omni_vehicle.ros.viz import LATCHED_QOS
 from omni_vehicle.viz.frames import static_transforms
 from omni_vehicle.viz.scene import CommandedPath, scene_markers
 
-__all__ = [
-    "DEFAULT_TOPICS",
-    "TELEOP_SCHEMAS",
-    "TELEOP_TOPIC",
-    "FoxgloveBridge",
-    "FoxgloveConfig",
-    "is_loopback",
-    "main",
-    "scene_update",
-    "steady_wheel_speed_radps",
-    "twist_from_json",
-]
+__all__ = ["DEFAULT_TOPICS", "TELEOP_SCHEMAS", "TELEOP_TOPIC", "FoxgloveBridge", "FoxgloveConfig",
+           "is_loopback", "main", "scene_update", "steady_wheel_speed_radps", "twist_from_json"]
 
 #: Topics bridged by default, with their types (relative names resolve in the node's namespace).
 DEFAULT_TOPICS: dict[str, str] = {
@@ -240,7 +231,9 @@ class FoxgloveBridge(Node):
         # ROS subscriptions exist only while something needs them (see _reconcile): a bridge
         # nobody watches must not make the plant build odom, traction or markers.
         self._sources: dict[str, tuple] = {}  # topic -> (class, qos)
-        self._ros_subs: dict[str, tuple] = {}  # topic -> (subscription, sink)
+        self._ros_subs: dict[str, tuple] = {}  # topic -> (subscription, log, keep)
+        sim_time = self.get_parameter("use_sim_time").value
+        self._sim_now = self.get_clock().now if sim_time else None
         self._source_node = None  # holds the subscriptions, never spun (see _drain)
         self._by_name: dict[str, str] = {}  # resolved channel topic -> topic
         for topic, msgtype in topics.items():
@@ -361,44 +354,31 @@ class FoxgloveBridge(Node):
             cls, qos = self._sources[topic]
             sub = self._source_node.create_subscription(
                 cls, self.resolve_topic_name(topic), _never_called, qos, raw=True)
-            self._ros_subs[topic] = (sub, self._sink(topic, self._channels.get(topic)))
+            channel = self._channels.get(topic)
+            keep = self._on_cmd_vel if topic == "cmd_vel" else (
+                functools.partial(self._latest.raw.__setitem__, topic) if topic in KEPT else None)
+            self._ros_subs[topic] = (sub, channel.base.log if channel else None, keep)
         for topic in set(self._ros_subs) - needed:
             self._source_node.destroy_subscription(self._ros_subs.pop(topic)[0])
 
     def _drain(self) -> None:
-        """Take every queued message of every subscription and hand it to its sink.
+        """Take every queued message of every subscription: log it on its channel, stamped with
+        the time DDS received it (the node's clock under ``use_sim_time``), then keep it.
 
         The executor's per-message dispatch (an event, then a Python call per message, about
         600 a second with everything subscribed) was most of the bridge's CPU; one timer
         taking the plant's whole period at once costs a fraction. Nothing is dropped within
         the queue depth; a message waits at most one drain period (20 ms).
         """
-        for sub, sink in list(self._ros_subs.values()):
+        now = self._sim_now
+        for sub, log, keep in list(self._ros_subs.values()):
             take, cls = sub.handle.take_message, sub.msg_type
             while (taken := take(cls, True)) is not None:
-                sink(*taken)
-
-    def _sink(self, topic: str, channel):
-        """``sink(data, info)`` for one taken message: log it on its channel, stamped with the
-        time DDS received it (the node's clock under ``use_sim_time``), and keep what the
-        frames and the scene are drawn from."""
-        log = channel.base.log if channel is not None else None
-        sim_time = self.get_parameter("use_sim_time").value
-        clock = self.get_clock()
-        raw = self._latest.raw
-        on_cmd_vel = self._on_cmd_vel if topic == "cmd_vel" else None
-        keep = topic in KEPT
-
-        def sink(data: bytes, info: dict) -> None:
-            if log is not None:
-                log(data, clock.now().nanoseconds if sim_time
-                    else info.get("received_timestamp") or None)
-            if keep:
-                raw[topic] = data  # LatestMessages.keep, without the call
-            elif on_cmd_vel is not None:
-                on_cmd_vel(data)
-
-        return sink
+                data, info = taken
+                if log is not None:
+                    log(data, now().nanoseconds if now else info["received_timestamp"] or None)
+                if keep is not None:
+                    keep(data)
 
     def _on_cmd_vel(self, data: bytes) -> None:
         pose = self._latest.pose()
