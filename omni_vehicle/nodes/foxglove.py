@@ -48,7 +48,11 @@ from rclpy.qos import QoSProfile
 
 from omni_vehicle.bag.schema import canonical_type_name, schema_text
 from omni_vehicle.foxglove.latest import DRAWN_FROM, KEPT, LatestMessages
-from omni_vehicle.foxglove.messages import FrameTransformsBuilder, scene_update
+from omni_vehicle.foxglove.messages import (
+    FrameTransformsBuilder,
+    SceneUpdateBuilder,
+    scene_update,
+)
 from omni_vehicle.foxglove.teleop import (
     TELEOP_SCHEMAS,
     TELEOP_TOPIC,
@@ -225,6 +229,7 @@ class FoxgloveBridge(Node):
         # decoded at the frames' and the scene's rates, not per message
         self._latest = LatestMessages(self._vehicle.n_pods, on_error=self._warnings.warn)
         self._path = CommandedPath()
+        self._scene = SceneUpdateBuilder()
 
         self._fox_context = foxglove.Context()
         self._channels = {}
@@ -414,7 +419,7 @@ class FoxgloveBridge(Node):
             self._vehicle, pose, joints[0], table[:, _ROLL], table[:, _LAT],
             table[:, _UTIL], sliding=sliding,
             path_xy=self._path.points(self.get_clock().now().nanoseconds * 1e-9))
-        self._scene_channel.log(scene_update(markers, self._config.odom_frame_id))
+        self._scene_channel.log(self._scene.build(markers, self._config.odom_frame_id))
 
     # ------------------------------------------------------------------------------ clients
     def _on_client_subscription(self, topic: str, delta: int) -> None:

@@ -138,3 +138,26 @@ def test_frame_transforms_builder_equals_the_transforms_one_by_one():
         frame_transform(t) for t in static + vehicle_transforms(vehicle, pose, beta, phi)])
     assert builder.build(pose, beta, phi).encode() == reference.encode()
     assert b"wheel4" in reference.encode() and b"chassis" in reference.encode()
+
+
+def test_scene_update_builder_reuses_path_points_and_equals_a_fresh_build():
+    from omni_vehicle.foxglove.messages import SceneUpdateBuilder, scene_update
+    from omni_vehicle.viz.scene import CommandedPath, scene_markers
+
+    vehicle = Vehicle.default()
+    path = CommandedPath(max_points=60, min_spacing_m=0.02)
+    builder = SceneUpdateBuilder()
+    zeros = np.zeros(4)
+    sizes = []
+    for k in range(120):  # the path grows, then drops its oldest points
+        path.add(0.05 * k, (0.4, 0.0, 0.3), (0.0, 0.0, 0.0))
+        pts = path.points(0.05 * k + 0.01)
+        markers = scene_markers(vehicle, (0.1, 0.2, 0.3), zeros, zeros, zeros, zeros,
+                                path_xy=pts)
+        sizes.append(len(pts))
+        assert builder.build(markers, "odom").encode() == scene_update(markers, "odom").encode()
+    assert max(sizes) > 40 and sizes[-1] <= 61  # long enough to be cached, and trimmed
+    pts = path.points(0.05 * 119 + 0.02)  # only the held command's end point moved
+    markers = scene_markers(vehicle, (0.1, 0.2, 0.3), zeros, zeros, zeros, zeros, path_xy=pts)
+    builder.build(markers, "odom")
+    assert builder.reused_points == len(pts) - 1
