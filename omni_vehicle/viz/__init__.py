@@ -2,11 +2,12 @@
 
 Plain data and numpy only (no rclpy): :mod:`.frames` owns the frame tree odom -> base_link ->
 pod<i> -> wheel<i>, :mod:`.urdf` writes it as a URDF, :mod:`.scene` builds the markers.
-:mod:`omni_vehicle.ros.viz` turns them into ROS messages, :mod:`omni_vehicle.nodes.foxglove` into
-Foxglove messages.
+:mod:`omni_vehicle.ros.viz` turns them into ROS messages, :mod:`omni_vehicle.foxglove.messages`
+into Foxglove messages (for the bridge, :mod:`omni_vehicle.nodes.foxglove`).
 """
 
 from omni_vehicle.viz.frames import (
+    FrameTree,
     Transform,
     chassis_box,
     static_transforms,
@@ -17,6 +18,7 @@ from omni_vehicle.viz.urdf import urdf_xml
 
 __all__ = [
     "CommandedPath",
+    "FrameTree",
     "Marker",
     "Transform",
     "chassis_box",
