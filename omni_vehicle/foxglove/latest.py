@@ -5,7 +5,7 @@ The raw subscriptions of ``odom``, ``joint_states`` and ``traction`` arrive at t
 therefore only kept as bytes when it arrives (:meth:`LatestMessages.keep`, one dict store) and
 decoded when something is drawn from it, at most once per message: the pose straight from the
 CDR bytes (:func:`omni_vehicle.ros.conversions.odometry_pose_from_cdr`), the joint angles too
-(:func:`omni_vehicle.foxglove._cdr.joint_positions_from_cdr`), the traction table through rclpy's
+(:func:`omni_vehicle.ros._cdr.joint_positions_from_cdr`), the traction table through rclpy's
 deserializer (10 Hz). A message that does not decode leaves the previous value in place and is
 reported to ``on_error`` (the bridge logs it with a throttle).
 
@@ -18,9 +18,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from omni_vehicle.foxglove._cdr import CdrError, joint_positions_from_cdr
 from omni_vehicle.interfaces import joint_names
-from omni_vehicle.ros.conversions import MessageError, odometry_pose_from_cdr
+from omni_vehicle.ros._cdr import joint_positions_from_cdr, odometry_pose_from_cdr
+from omni_vehicle.ros.conversions import MessageError
 
 #: What the frames and the scene are drawn from, with the types (subscribed while /tf or /scene is).
 DRAWN_FROM = {
@@ -86,7 +86,7 @@ class LatestMessages:
         if topic == "joint_states":
             try:
                 names, position = joint_positions_from_cdr(data)
-            except CdrError:  # another encapsulation: let rclpy decide
+            except MessageError:  # another encapsulation: let rclpy decide
                 from sensor_msgs.msg import JointState
 
                 msg = deserialize_message(bytes(data), JointState)

@@ -23,7 +23,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from omni_vehicle.ros.conversions import MessageError, twist_from_cdr
+from omni_vehicle.ros._cdr import twist_from_cdr
+from omni_vehicle.ros.conversions import MessageError
 
 TELEOP_TOPIC = "cmd_vel"
 TELEOP_SCHEMAS = ("geometry_msgs/msg/Twist", "geometry_msgs/Twist")

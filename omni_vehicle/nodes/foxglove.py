@@ -61,7 +61,8 @@ from omni_vehicle.foxglove.teleop import (
     twist_from_json,
 )
 from omni_vehicle.interfaces import SUITE_TOPICS, TRACTION_ROW_FIELDS
-from omni_vehicle.ros.conversions import MessageError, twist_from_cdr
+from omni_vehicle.ros._cdr import twist_from_cdr
+from omni_vehicle.ros.conversions import MessageError
 from omni_vehicle.ros.diagnostics import ThrottledWarnings
 from omni_vehicle.ros.params import ConfigError, declare_config, load_node_vehicle, ros_param
 from omni_vehicle.ros.runner import run_node
@@ -214,7 +215,7 @@ class FoxgloveBridge(Node):
         from foxglove.channels import FrameTransformsChannel, SceneUpdateChannel
         from foxglove.websocket import Capability
 
-        from omni_vehicle.nodes.recorder import import_message_type
+        from omni_vehicle.ros.msgtypes import import_message_type
 
         cfg = declare_config(self, FoxgloveConfig)
         self._config = cfg

@@ -247,3 +247,64 @@ def odometry_template(frame_id: str, child_frame_id: str) -> CdrTemplate:
     proto.twist.covariance = _GROUND_TRUTH_COV
 
     return CdrTemplate(proto, {"pose": (_set_pose, 7), "twist": (_set_twist, 6)})
+
+
+# ------------------------------------------------------------------ JointState positions
+def _string_bounds(body: memoryview, pos: int) -> tuple[int, int]:
+    """(start, end) of the chars of the string at ``pos`` (without the NUL)."""
+    pos += -pos % 4
+    (length,) = _UINT32.unpack_from(body, pos)
+    start = pos + 4
+    if length == 0 or start + length > len(body):
+        raise MessageError(f"string of length {length} at offset {pos} does not fit")
+    return start, start + length - 1
+
+
+def joint_positions_from_cdr(data: bytes) -> tuple[tuple[str, ...], np.ndarray]:
+    """The names and the positions of a serialized JointState.
+
+    Parameters
+    ----------
+    data : bytes
+        A serialized ``sensor_msgs/msg/JointState`` (little-endian CDR, as rmw_fastrtps and
+        cyclonedds write it).
+
+    Returns
+    -------
+    names : tuple of str
+        The joint names.
+    position : ndarray, shape (len(names),)
+        ``position[]``, rad (a copy, float64).
+
+    Raises
+    ------
+    MessageError
+        Another encapsulation (big-endian: use rclpy's deserializer), truncated bytes, or
+        ``position[]`` not as long as ``name[]``.
+    """
+    if bytes(data[:2]) != _CDR_LE:
+        raise MessageError(f"not little-endian CDR (encapsulation {bytes(data[:4]).hex()})")
+    body = memoryview(data)[4:]
+    try:
+        _, pos = _string_bounds(body, 8)  # header.frame_id after the stamp
+        pos += 1  # the NUL
+        pos += -pos % 4
+        (count,) = _UINT32.unpack_from(body, pos)
+        pos += 4
+        names = []
+        for _ in range(count):
+            start, end = _string_bounds(body, pos)
+            names.append(bytes(body[start:end]).decode("utf-8"))
+            pos = end + 1
+        pos += -pos % 4
+        (n_pos,) = _UINT32.unpack_from(body, pos)
+        pos += 4
+        pos += -pos % 8
+        if n_pos != count:
+            raise MessageError(f"position[] has {n_pos} entries but name[] has {count}")
+        if pos + 8 * n_pos > len(body):
+            raise MessageError(f"position[] of {n_pos} doubles does not fit in {len(body)} bytes")
+        position = np.frombuffer(body, dtype="<f8", count=n_pos, offset=pos).astype(np.float64)
+    except (struct.error, UnicodeDecodeError) as exc:
+        raise MessageError(f"not a JointState: {exc}") from None
+    return tuple(names), position

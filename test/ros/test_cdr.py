@@ -23,6 +23,7 @@ from sensor_msgs.msg import JointState
 from omni_vehicle.ros import _cdr, conversions
 from omni_vehicle.ros._cdr import (
     clock_ns_from_cdr,
+    joint_positions_from_cdr,
     joint_state_template,
     odometry_pose_from_cdr,
     odometry_template,
@@ -153,6 +154,19 @@ def test_odometry_pose_reader_decodes_the_golden_bytes(case):
 # --------------------------------------------------------------------------------------------
 # templates and builders encode the golden bytes
 # --------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("case", _cases("sensor_msgs/msg/JointState"))
+def test_joint_positions_reader_decodes_the_golden_bytes(case):
+    names = case["fields"].get("name", [])
+    position = case["fields"].get("position", [])
+    if len(position) != len(names):  # velocity-only or names-only messages carry no positions
+        with pytest.raises(MessageError, match="position"):
+            joint_positions_from_cdr(_golden(case))
+        return
+    got_names, got = joint_positions_from_cdr(_golden(case))
+    assert got_names == tuple(names)
+    np.testing.assert_array_equal(got, np.array(position, dtype=float))
+
+
 @pytest.mark.parametrize("case", _cases("sensor_msgs/msg/JointState", "joint_state"))
 def test_joint_state_template_encodes_the_golden_bytes(case):
     fields, blocks = case["fields"], case["template"]["fields"]

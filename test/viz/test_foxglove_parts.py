@@ -11,12 +11,13 @@ from nav_msgs.msg import Odometry
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
-from omni_vehicle.foxglove._cdr import CdrError, joint_positions_from_cdr
 from omni_vehicle.foxglove.latest import LatestMessages
 from omni_vehicle.foxglove.messages import FrameTransformsBuilder, frame_transform
 from omni_vehicle.foxglove.teleop import TeleopGate
 from omni_vehicle.interfaces import joint_names
 from omni_vehicle.model import Vehicle
+from omni_vehicle.ros._cdr import joint_positions_from_cdr
+from omni_vehicle.ros.conversions import MessageError
 from omni_vehicle.viz.frames import static_transforms, vehicle_transforms
 
 _CDR_HEADER = b"\x00\x01\x00\x00"
@@ -50,11 +51,11 @@ def test_joint_positions_read_from_rclpy_serialized_bytes(frame_id, n_pods):
 
 def test_joint_state_bytes_that_do_not_fit_are_refused():
     data = _joint_state(joint_names(4), np.arange(8.0))
-    with pytest.raises(CdrError, match="little-endian"):
+    with pytest.raises(MessageError, match="little-endian"):
         joint_positions_from_cdr(b"\x00\x00" + data[2:])  # big-endian encapsulation
-    with pytest.raises(CdrError):
+    with pytest.raises(MessageError):
         joint_positions_from_cdr(data[:60])
-    with pytest.raises(CdrError, match="position"):
+    with pytest.raises(MessageError, match="position"):
         joint_positions_from_cdr(_joint_state(joint_names(4), np.arange(5.0)))
 
 
