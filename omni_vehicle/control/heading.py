@@ -39,7 +39,11 @@ def scenario_command(scenario, t_s: float, theta: float) -> tuple[float, float, 
 
 def is_finite_twist(twist) -> bool:
     """True when every component of ``twist`` is finite."""
-    return all(math.isfinite(v) for v in twist)
+    isfinite = math.isfinite
+    for v in twist:
+        if not isfinite(v):
+            return False
+    return True
 
 
 class ScenarioHeading:

@@ -67,8 +67,11 @@ def ramp_twist(
     limited : bool
         True if the target was not reached this period.
     """
-    delta = np.asarray(target, dtype=float) - previous
-    dx, dy, dz = delta.tolist()
+    # Python floats, not (3,) arrays: the same IEEE operations (no fused multiply-add either
+    # way), a fraction of the cost at one call per control period.
+    px, py, pz = previous.tolist() if isinstance(previous, np.ndarray) else map(float, previous)
+    tx, ty, tz = target.tolist() if isinstance(target, np.ndarray) else map(float, target)
+    dx, dy, dz = tx - px, ty - py, tz - pz
     dv = math.hypot(dx, dy)
     dw = abs(dz)
     factor = 1.0
@@ -76,7 +79,25 @@ def ramp_twist(
         factor = min(factor, max_linear_accel_mps2 * dt_s / dv)
     if dw > max_angular_accel_radps2 * dt_s:
         factor = min(factor, max_angular_accel_radps2 * dt_s / dw)
-    return previous + factor * delta, factor < 1.0
+    twist = np.array((px + factor * dx, py + factor * dy, pz + factor * dz))
+    return twist, factor < 1.0
+
+
+def _kinematics():
+    """The model's ``(InverseKinematics, inverse_kinematics)``, imported on first use.
+
+    Importing this module stays cheap (no compiled model until a command is limited), and a
+    control loop pays the import once, not every period.
+    """
+    global _KINEMATICS
+    if _KINEMATICS is None:
+        from omni_vehicle.model import InverseKinematics, inverse_kinematics
+
+        _KINEMATICS = (InverseKinematics, inverse_kinematics)
+    return _KINEMATICS
+
+
+_KINEMATICS = None
 
 
 def limit_command(
@@ -111,8 +132,7 @@ def limit_command(
     -------
     LimitedCommand
     """
-    from omni_vehicle.model import InverseKinematics, inverse_kinematics
-
+    InverseKinematics, inverse_kinematics = _kinematics()
     twist, ramped = ramp_twist(
         previous, target, dt_s, max_linear_accel_mps2, max_angular_accel_radps2
     )
@@ -120,8 +140,9 @@ def limit_command(
         beta_dot, phi_dot = vehicle(twist, beta)
     else:
         beta_dot, phi_dot = inverse_kinematics(vehicle, twist, beta)
-    peak_wheel = float(np.abs(phi_dot).max())
-    peak_steer = float(np.abs(beta_dot).max())
+    # max |.| over N joints: exact either way; Python's max over a short list is cheaper
+    peak_wheel = max(map(abs, phi_dot.tolist()))
+    peak_steer = max(map(abs, beta_dot.tolist()))
     scale = 1.0
     limiting = "acceleration" if ramped else "none"
     if peak_wheel > max_wheel_speed_radps:

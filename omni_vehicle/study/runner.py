@@ -50,6 +50,9 @@ SIZING_KEYS = (
     "vehicle_motion",
 )
 
+#: Output fields recorded every period: the traction rows, then the two motor torques.
+_TABLE_FIELDS = (*TRACTION_ROW_FIELDS, "tau_steer_Nm", "tau_wheel_Nm")
+
 
 @dataclass(frozen=True)
 class LoopConfig:
@@ -273,80 +276,78 @@ def run_closed_loop(
     period_ns = steps * int(round(loop.dt_s * 1e9))
     period_s = 1.0 / loop.rate_hz
     hold_s = loop.hold_s
+    nf = len(TRACTION_ROW_FIELDS)
     # the maneuver's first running tick is the first period end (scenario time 0 there)
     t0_ns = period_ns
     end_s = scenario.duration_s + hold_s
-    k_max = int(math.ceil(end_s * loop.rate_hz + 1e-9)) + 3
-    stamp = np.empty(k_max, dtype=np.int64)
-    beta_a = np.empty((k_max, n))
-    phi_a = np.empty((k_max, n))
-    u_a = np.empty((k_max, 3 + 2 * n))
-    pose_a = np.empty((k_max, 3))
-    ts_a = np.empty((k_max, n))
-    tw_a = np.empty((k_max, n))
-    tr_a = np.empty((k_max, n, len(TRACTION_ROW_FIELDS)))
-    cmd_a = np.empty((k_max, 3))
-    lim_a = np.empty((k_max, 3))
+    # per period, a reference to the fresh arrays the model hands out (no copies, no numpy
+    # element writes); stacked once after the loop
+    beta_l, phi_l, u_l, pose_l, yaw_l, tab_l, cmd_l, lim_l = ([] for _ in range(8))
     zeros = np.zeros(n)
     sim.set_setpoints(zeros, zeros)
     previous = np.zeros(3)
-    target = np.zeros(3)
+    target = (0.0, 0.0, 0.0)
+    duration_s = scenario.duration_s
+    step, set_setpoints = sim.step, sim.set_setpoints
+    arctan2, exp, pi = np.arctan2, np.exp, np.pi
     t_ns = 0
-    k = 0
     while True:
-        out = sim.step(steps)  # the period [t, t + period) on the setpoints computed at t
+        out = step(steps)  # the period [t, t + period) on the setpoints computed at t
         t_ns += period_ns
         state = sim.state
-        # the plant's outputs for t (joint_states wraps beta to (-pi, pi])
-        beta = np.angle(np.exp(1j * state.beta))
-        beta = np.where(beta == -np.pi, np.pi, beta)
+        # the plant's outputs for t (joint_states wraps beta to (-pi, pi]: np.angle's formula)
+        z = exp(1j * state.beta)
+        beta = arctan2(z.imag, z.real)
+        beta[beta == -pi] = pi
         pose = state.pose_world
         yaw = odom_yaw(float(pose[2]))
-        stamp[k] = t_ns
-        beta_a[k] = beta
-        phi_a[k] = state.phi
-        u_a[k] = state.u
-        pose_a[k, 0], pose_a[k, 1], pose_a[k, 2] = pose[0], pose[1], yaw
-        ts_a[k] = out.tau_steer_Nm
-        tw_a[k] = out.tau_wheel_Nm
-        tr_a[k] = out.table(TRACTION_ROW_FIELDS)
+        beta_l.append(beta)
+        phi_l.append(state.phi)
+        u_l.append(state.u)
+        pose_l.append(pose)
+        yaw_l.append(yaw)
+        tab_l.append(out.table(_TABLE_FIELDS))
         # the maneuver's tick at t: odometry of t received first, then the command
         headings.on_odom(yaw, t_ns)
         if t_ns == t0_ns:
             headings.start()
         t_s = (t_ns - t0_ns) * 1e-9
-        if 0.0 <= t_s < scenario.duration_s:
+        if 0.0 <= t_s < duration_s:
             theta, _ = headings.heading(t_s, t_ns)
             cmd = scenario_command(scenario, t_s, theta)
         else:
             cmd = (0.0, 0.0, 0.0)
-        cmd_a[k] = cmd
+        cmd_l.append(cmd)
         # the kinematics tick at t: the command it holds (the maneuver's of the previous tick),
         # limited against last period's twist at beta(t)
         lim = limit_command(ik, previous, target, beta, period_s, **limits)
-        target = np.asarray(cmd, dtype=float)
+        target = cmd
         previous = lim.twist_body
-        lim_a[k] = previous
-        k += 1
+        lim_l.append(previous)
         if t_s >= end_s:
             break
-        sim.set_setpoints(lim.beta_dot, lim.phi_dot)
+        set_setpoints(lim.beta_dot, lim.phi_dot)
+    k = len(yaw_l)
+    stamp = np.arange(1, k + 1, dtype=np.int64) * period_ns
+    pose_a = np.array(pose_l, dtype=float).reshape(k, 3)
+    pose_a[:, 2] = yaw_l
+    tab_a = np.array(tab_l, dtype=float).reshape(k, n, nf + 2)
     # traction has no header: logged at the last /clock the recorder saw (one period earlier;
     # the first sample is held until the recorder's first /clock)
-    tr_log = stamp[:k] - period_ns
+    tr_log = stamp - period_ns
     tr_log[0] = stamp[0]
     return ClosedLoopResult(
         vehicle=vehicle,
-        stamp_ns=stamp[:k].copy(),
-        beta=beta_a[:k].copy(),
-        phi=phi_a[:k].copy(),
-        u=u_a[:k].copy(),
-        pose_world=pose_a[:k].copy(),
-        tau_steer=ts_a[:k].copy(),
-        tau_wheel=tw_a[:k].copy(),
-        traction=tr_a[:k].copy(),
+        stamp_ns=stamp,
+        beta=np.array(beta_l, dtype=float).reshape(k, n),
+        phi=np.array(phi_l, dtype=float).reshape(k, n),
+        u=np.array(u_l, dtype=float).reshape(k, 3 + 2 * n),
+        pose_world=pose_a,
+        tau_steer=tab_a[:, :, nf].copy(),
+        tau_wheel=tab_a[:, :, nf + 1].copy(),
+        traction=tab_a[:, :, :nf].copy(),
         traction_log_ns=tr_log,
-        cmd_ns=stamp[:k].copy(),
-        cmd_twist=cmd_a[:k].copy(),
-        limited_twist=lim_a[:k].copy(),
+        cmd_ns=stamp.copy(),
+        cmd_twist=np.array(cmd_l, dtype=float).reshape(k, 3),
+        limited_twist=np.array(lim_l, dtype=float).reshape(k, 3),
     )
