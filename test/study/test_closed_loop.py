@@ -93,3 +93,44 @@ def test_scenario_heading_uses_fresh_odom_and_falls_back_to_open_loop():
     with pytest.raises(ValueError, match="heading_source must be one of"):
         ScenarioHeading(scen, "gps")
 
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_limiter_on_floats_is_bit_identical_to_the_array_formula(seed):
+    """The per-period limiter runs on Python floats: the same bits as the (3,)-array formula."""
+    from omni_vehicle.control.limiter import limit_command, ramp_twist
+    from omni_vehicle.model import InverseKinematics, inverse_kinematics
+
+    rng = np.random.default_rng(seed)
+    vehicle = Vehicle.default()
+    ik = InverseKinematics(vehicle)
+    limits, _ = effective_limits(vehicle, max_wheel_speed_radps=0.0, max_steer_rate_radps=0.0,
+                                 max_linear_accel_mps2=1.0, max_angular_accel_radps2=1.0)
+    for _ in range(50):
+        prev = rng.normal(scale=0.5, size=3)
+        target = rng.normal(scale=0.5, size=3)
+        beta = rng.uniform(-np.pi, np.pi, size=vehicle.n_pods)
+        dt = float(rng.choice([0.01, 0.5]))
+        # the reference: the array formula of the limiter's docstring, rule 1 then rule 2
+        delta = target - prev
+        dv, dw = math.hypot(delta[0], delta[1]), abs(delta[2])
+        f = min(1.0, 1.0 * dt / dv if dv > dt else 1.0, 1.0 * dt / dw if dw > dt else 1.0)
+        want = prev + f * delta
+        for p, t in ((prev, target), (list(prev), tuple(target))):
+            got, ramped = ramp_twist(p, t, dt, 1.0, 1.0)
+            assert isinstance(got, np.ndarray) and got.shape == (3,)
+            assert np.array_equal(got, want) and ramped == (f < 1.0)
+        cmd = limit_command(ik, prev, target, beta, dt, **limits)
+        bd, pd = inverse_kinematics(vehicle, want, beta)
+        scale = 1.0
+        if np.abs(pd).max() > limits["max_wheel_speed_radps"]:
+            scale = limits["max_wheel_speed_radps"] / np.abs(pd).max()
+        if np.abs(bd).max() * scale > limits["max_steer_rate_radps"]:
+            scale = limits["max_steer_rate_radps"] / np.abs(bd).max()
+        assert cmd.scale == scale
+        if scale < 1.0:
+            want_twist, bd, pd = want * scale, bd * scale, pd * scale
+        else:
+            want_twist = want
+        assert np.array_equal(cmd.twist_body, want_twist)
+        assert np.array_equal(cmd.beta_dot, bd) and np.array_equal(cmd.phi_dot, pd)
