@@ -6,6 +6,11 @@ section does):
 
 - ``case_s_fig14``: one Fig. 14 case in this process (offline closed loop + summary), split
   into ``loop_s`` and ``summary_s``; ``cases_per_s_per_core`` = 1 / case_s_fig14;
+- ``model_calls_s``: the model calls of that loop alone (per control period ``step(10)``,
+  ``state``, the traction table, the inverse kinematics and ``set_setpoints``, replaying the
+  case's own commands): the floor the runner cannot go below without a cheaper model API;
+  ``control_logic_s`` = loop_s - model_calls_s is the runner's own share (heading, scenario,
+  limiter, bookkeeping);
 - ``parallel_efficiency_2_workers``: the same M cases serially in this process (T1) and on a
   warmed-up 2-process LocalCluster (T2, cluster start excluded): T1 / (2 T2);
 - ``dask_overhead_per_case_s`` = (2 T2 - T1) / M, and as a fraction of a case;
@@ -47,6 +52,28 @@ def _warm(_=None) -> bool:
     return True
 
 
+def _model_calls_s(vehicle, res) -> float:
+    """Seconds of the model calls alone of the closed loop that produced ``res`` (docstring)."""
+    import numpy as np
+
+    from omni_vehicle.model import InverseKinematics, Simulator
+    from omni_vehicle.study.runner import _TABLE_FIELDS, LoopConfig
+
+    steps = LoopConfig().steps_per_period
+    sim, ik = Simulator(vehicle), InverseKinematics(vehicle)
+    zeros = np.zeros(vehicle.n_pods)
+    sim.set_setpoints(zeros, zeros)
+    twists, betas = list(res.limited_twist), list(res.beta)
+    t0 = time.perf_counter()
+    for twist, beta in zip(twists, betas, strict=True):
+        out = sim.step(steps)
+        sim.state  # noqa: B018 (the runner reads it every period)
+        out.table(_TABLE_FIELDS)
+        beta_dot, phi_dot = ik(twist, beta)
+        sim.set_setpoints(beta_dot, phi_dot)
+    return time.perf_counter() - t0
+
+
 def bench_results(quick: bool = False) -> dict:
     """All study benchmark numbers; ``quick`` = fewer repeats and a smaller whole study."""
     from dask.distributed import Client, LocalCluster
@@ -60,7 +87,7 @@ def bench_results(quick: bool = False) -> dict:
     results: dict = {"host_speed_model_step_us": host_speed_model_step_us()}
     vehicle, scenario = Vehicle.default(), Scenario.default()
     run_closed_loop(vehicle, scenario).summary()  # warm: kernels loaded, imports done
-    loops, sums = [], []
+    loops, sums, floors = [], [], []
     for _ in range(2 if quick else 5):
         t0 = time.perf_counter()
         res = run_closed_loop(vehicle, scenario)
@@ -69,12 +96,15 @@ def bench_results(quick: bool = False) -> dict:
         t2 = time.perf_counter()
         loops.append(t1 - t0)
         sums.append(t2 - t1)
+        floors.append(_model_calls_s(vehicle, res))  # side by side with the loop it replays
     case_s = statistics.median(a + b for a, b in zip(loops, sums, strict=True))
     results.update(
         scenario=f"fig14 ({scenario.duration_s:.1f} s + 0.5 s hold)",
         case_s_fig14=case_s,
         loop_s=statistics.median(loops),
         summary_s=statistics.median(sums),
+        model_calls_s=statistics.median(floors),
+        control_logic_s=statistics.median(a - b for a, b in zip(loops, floors, strict=True)),
         cases_per_s_per_core=1.0 / case_s,
         cases_per_s_per_core_target=20.0,
     )
