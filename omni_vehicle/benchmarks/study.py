@@ -57,7 +57,7 @@ def _model_calls_s(vehicle, res) -> float:
     import numpy as np
 
     from omni_vehicle.model import InverseKinematics, Simulator
-    from omni_vehicle.study.runner import _TABLE_FIELDS, LoopConfig
+    from omni_vehicle.study.runner import RECORDED_FIELDS, LoopConfig
 
     steps = LoopConfig().steps_per_period
     sim, ik = Simulator(vehicle), InverseKinematics(vehicle)
@@ -68,7 +68,7 @@ def _model_calls_s(vehicle, res) -> float:
     for twist, beta in zip(twists, betas, strict=True):
         out = sim.step(steps)
         sim.state  # noqa: B018 (the runner reads it every period)
-        out.table(_TABLE_FIELDS)
+        out.table(RECORDED_FIELDS)
         beta_dot, phi_dot = ik(twist, beta)
         sim.set_setpoints(beta_dot, phi_dot)
     return time.perf_counter() - t0

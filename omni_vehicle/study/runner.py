@@ -51,7 +51,7 @@ SIZING_KEYS = (
 )
 
 #: Output fields recorded every period: the traction rows, then the two motor torques.
-_TABLE_FIELDS = (*TRACTION_ROW_FIELDS, "tau_steer_Nm", "tau_wheel_Nm")
+RECORDED_FIELDS = (*TRACTION_ROW_FIELDS, "tau_steer_Nm", "tau_wheel_Nm")
 
 
 @dataclass(frozen=True)
@@ -306,7 +306,7 @@ def run_closed_loop(
         u_l.append(state.u)
         pose_l.append(pose)
         yaw_l.append(yaw)
-        tab_l.append(out.table(_TABLE_FIELDS))
+        tab_l.append(out.table(RECORDED_FIELDS))
         # the maneuver's tick at t: odometry of t received first, then the command
         headings.on_odom(yaw, t_ns)
         if t_ns == t0_ns:
