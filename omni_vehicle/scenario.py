@@ -39,6 +39,7 @@ mappings; the ``maneuver`` node reads it through its ``scenario_file`` parameter
 
 from __future__ import annotations
 
+import bisect
 import math
 import os
 from dataclasses import dataclass, field
@@ -332,7 +333,7 @@ class Scenario:
         """Index of the segment active at ``t_s`` (None before 0 and from the end on)."""
         if not (0.0 <= t_s < self.duration_s):
             return None
-        k = int(np.searchsorted(self._starts, t_s, side="right")) - 1
+        k = bisect.bisect_right(self._starts, t_s) - 1  # = searchsorted(side="right"), no array
         return min(max(k, 0), len(self.segments) - 1)
 
     def _twist_in_segment(self, k: int, local_s: float, theta: float) -> tuple[float, float, float]:
