@@ -310,7 +310,7 @@ class Scenario:
         return max(s.speed_mps for s in self.segments)
 
     @property
-    def peak_yaw_rate_rad_s(self) -> float:
+    def peak_yaw_rate_radps(self) -> float:
         """Largest commanded |omega|, rad/s."""
         return max(abs(s.twist[2]) for s in self.segments)
 

@@ -176,7 +176,7 @@ class ManeuverNode(Node):
         self._timer = self.create_timer(1.0 / float(p.rate_hz), self._on_timer)
         self.get_logger().info(
             f"{len(scenario.segments)} segments, {scenario.duration_s:.1f} s, peak "
-            f"{scenario.peak_speed_mps:.3f} m/s and {scenario.peak_yaw_rate_rad_s:.3f} rad/s, "
+            f"{scenario.peak_speed_mps:.3f} m/s and {scenario.peak_yaw_rate_radps:.3f} rad/s, "
             f"heading {self._heading_source}, {float(p.rate_hz):g} Hz"
         )
 

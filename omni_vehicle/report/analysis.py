@@ -9,10 +9,10 @@ summary.json (``schema`` = :data:`omni_vehicle.report.summary.SCHEMA`)::
     schema, bag, duration_s, t0_ns
     topics: {found: {logical: recorded}, missing: [logical], skipped_messages: {logical: n}}
     cmd_source: "cmd_vel" | "cmd_vel_limited" | null
-    motors: {joint: {kind, peak_torque_Nm, rms_torque_Nm, peak_speed_rad_s, peak_power_W,
+    motors: {joint: {kind, peak_torque_Nm, rms_torque_Nm, peak_speed_radps, peak_power_W,
                      peak_regen_power_W, mean_power_W, mean_abs_power_W, energy_J,
                      regen_energy_J, samples,
-                     torque_limit_Nm, speed_limit_rad_s, power_limit_W, peak_torque_fraction,
+                     torque_limit_Nm, speed_limit_radps, power_limit_W, peak_torque_fraction,
                      time_at_torque_limit_s (these five only with a vehicle)}}
                                                                         (null without joint_states)
     totals: {steer|wheel: {peak_torque_Nm, peak_power_W, energy_J}}    (max/max/sum over pods)
@@ -24,7 +24,7 @@ summary.json (``schema`` = :data:`omni_vehicle.report.summary.SCHEMA`)::
     tracking: {max_position_error_m, max_position_error_time_s, rms_position_error_m,
                max_heading_error_rad, max_heading_error_time_s, final_position_error_m,
                final_heading_error_rad}                                 (null without cmd/odom)
-    vehicle_motion: {peak_speed_mps, peak_yaw_rate_rad_s, distance_m}   (null without odom)
+    vehicle_motion: {peak_speed_mps, peak_yaw_rate_radps, distance_m}   (null without odom)
     diagnostics: {status name: {worst_level, error_count, warn_count}}
     definitions: {name: one-line definition}
     notes: [str]
@@ -168,7 +168,7 @@ def analyse(run: RunData, vehicle=None, cmd_timeout_s: float = 0.5) -> Analysis:
         od = run.odom
         motion = {
             "peak_speed_mps": float(np.max(np.hypot(od.twist_body[:, 0], od.twist_body[:, 1]))),
-            "peak_yaw_rate_rad_s": float(np.max(np.abs(od.twist_body[:, 2]))),
+            "peak_yaw_rate_radps": float(np.max(np.abs(od.twist_body[:, 2]))),
             "distance_m": float(np.sum(np.hypot(*np.diff(od.pose_world[:, :2], axis=0).T))),
         }
     for logical, n in run.skipped.items():

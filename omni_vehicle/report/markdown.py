@@ -39,7 +39,7 @@ def summary_markdown(summary: dict[str, Any]) -> str:
             cells = [
                 m["peak_torque_Nm"],
                 m["rms_torque_Nm"],
-                m["peak_speed_rad_s"],
+                m["peak_speed_radps"],
                 m["peak_power_W"],
                 m["mean_power_W"],
                 m["mean_abs_power_W"],

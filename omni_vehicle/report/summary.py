@@ -7,7 +7,7 @@ Definitions (docs/report.md and ``summary.md`` repeat them):
   time integrals by the trapezoidal rule on the sample times and T the sampled span:
 
   - ``peak_torque_Nm`` = max |tau|;  ``rms_torque_Nm`` = sqrt(int tau^2 dt / T)
-  - ``peak_speed_rad_s`` = max |omega|
+  - ``peak_speed_radps`` = max |omega|
   - mechanical power p = tau * omega (W; > 0 when the motor drives, < 0 when it brakes)
   - ``peak_power_W`` = max(p, 0) (motoring); ``peak_regen_power_W`` = max(-p, 0) (braking)
   - ``mean_power_W`` = int max(p, 0) dt / T (the average a supply must deliver, no regeneration
@@ -46,7 +46,7 @@ from omni_vehicle.interfaces import TRACTION_ERROR
 from omni_vehicle.report.series import JointSeries, RunData, TractionSeries
 
 #: Schema id of summary.json (bump when a key changes meaning).
-SCHEMA = "omni_vehicle.report.summary/1"
+SCHEMA = "omni_vehicle.report.summary/2"  # 2: rad/s keys end in _radps, as everywhere else
 
 
 def finite_or_none(value) -> float | None:
@@ -74,7 +74,7 @@ def motor_stats(t_s: np.ndarray, velocity: np.ndarray, effort: np.ndarray) -> di
     Returns
     -------
     dict
-        Keys ``peak_torque_Nm``, ``rms_torque_Nm``, ``peak_speed_rad_s``, ``peak_power_W``,
+        Keys ``peak_torque_Nm``, ``rms_torque_Nm``, ``peak_speed_radps``, ``peak_power_W``,
         ``peak_regen_power_W``, ``mean_power_W``, ``mean_abs_power_W``, ``energy_J``,
         ``regen_energy_J``, ``samples``; values None when there are no finite samples.
     """
@@ -86,7 +86,7 @@ def motor_stats(t_s: np.ndarray, velocity: np.ndarray, effort: np.ndarray) -> di
     keys = (
         "peak_torque_Nm",
         "rms_torque_Nm",
-        "peak_speed_rad_s",
+        "peak_speed_radps",
         "peak_power_W",
         "peak_regen_power_W",
         "mean_power_W",
@@ -145,7 +145,7 @@ def motors_summary(js: JointSeries, vehicle=None) -> dict[str, dict[str, Any]]:
     """:func:`motor_stats` of every joint of ``joint_states``, keyed by joint name.
 
     With ``vehicle``, each joint also gets its motor's limits and how close the run came:
-    ``torque_limit_Nm``, ``speed_limit_rad_s``, ``power_limit_W``, ``peak_torque_fraction``
+    ``torque_limit_Nm``, ``speed_limit_radps``, ``power_limit_W``, ``peak_torque_fraction``
     (peak / limit) and ``time_at_torque_limit_s`` (|tau| >= 99.5 % of the limit: the motor
     saturated, so the run was shaped by the motor rather than by the command).
     """
@@ -159,7 +159,7 @@ def motors_summary(js: JointSeries, vehicle=None) -> dict[str, dict[str, Any]]:
             peak = stats["peak_torque_Nm"]
             entry.update(
                 torque_limit_Nm=limits.torque_Nm,
-                speed_limit_rad_s=limits.speed_radps,
+                speed_limit_radps=limits.speed_radps,
                 power_limit_W=limits.power_W,
                 peak_torque_fraction=None if peak is None else peak / limits.torque_Nm,
                 time_at_torque_limit_s=time_at_limit(js.t_s, js.effort[:, j], limits.torque_Nm),

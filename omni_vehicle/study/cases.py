@@ -26,7 +26,7 @@ from typing import Any
 MOTOR_METRICS = (
     ("peak_torque_Nm", "peak_torque_Nm"),
     ("rms_torque_Nm", "rms_torque_Nm"),
-    ("peak_speed_radps", "peak_speed_rad_s"),
+    ("peak_speed_radps", "peak_speed_radps"),
     ("peak_power_W", "peak_power_W"),
     ("energy_J", "energy_J"),
 )

@@ -45,7 +45,7 @@ def test_summary_files_are_written_and_agree(report):
     result, _ = report
     on_disk = json.loads(result.summary_json.read_text())
     assert on_disk == json.loads(json.dumps(result.summary))
-    assert on_disk["schema"] == "omni_vehicle.report.summary/1"
+    assert on_disk["schema"] == "omni_vehicle.report.summary/2"
     assert set(on_disk["figures"]) == set(result.figures)
     md = result.summary_md.read_text()
     assert "## Motors" in md and "pod1_wheel" in md and "Minimum traction margin" in md
@@ -67,7 +67,7 @@ def test_motor_numbers_equal_an_independent_recomputation(report):
         assert m["rms_torque_Nm"] == pytest.approx(
             np.sqrt(np.trapezoid(tau**2, t) / span), rel=1e-12
         )
-        assert m["peak_speed_rad_s"] == pytest.approx(np.max(np.abs(w)), rel=1e-12)
+        assert m["peak_speed_radps"] == pytest.approx(np.max(np.abs(w)), rel=1e-12)
         assert m["peak_power_W"] == pytest.approx(np.max(p), rel=1e-12)
         assert m["peak_regen_power_W"] == pytest.approx(-np.min(p), rel=1e-12)
         energy = np.trapezoid(np.clip(p, 0, None), t)
