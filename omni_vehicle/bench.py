@@ -32,7 +32,7 @@ from collections.abc import Callable
 
 #: section -> (module, function name, keyword arguments for quick / full runs)
 SECTIONS: dict[str, tuple[str, str, dict, dict]] = {
-    "model": ("omni_vehicle.model.bench", "bench_results", {"quick": True}, {}),
+    "model": ("omni_vehicle.benchmarks.model", "bench_results", {"quick": True}, {}),
     "plant": ("omni_vehicle.benchmarks.plant", "bench_results", {"quick": True}, {}),
     "recorder": (
         "omni_vehicle.benchmarks.recorder", "bench_results", {"duration_s": 5.0},

@@ -6,13 +6,12 @@ inherit it.
 """
 
 import os
-import random
 
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(10, 99)))
-os.environ.pop("ROS_STATIC_PEERS", None)
-# Headless plotting everywhere, in this process and in subprocesses.
-os.environ.setdefault("MPLBACKEND", "Agg")
+from omni_vehicle.benchmarks.process import isolate_environ
+
+# Loopback DDS, a random domain unless one is set, headless plotting: in this process and in
+# every subprocess (the benchmarks' own rule).
+isolate_environ(os.environ)
 
 import pytest  # noqa: E402
 

@@ -1,5 +1,10 @@
-"""Benchmarks of the node suite across processes: numbers that are printed, never asserted.
+"""Benchmarks of the model and of the node suite: numbers that are printed, never asserted.
 
+- :mod:`omni_vehicle.benchmarks.model`: one ``Simulator.step()``, batch throughput, cost
+  against the number of pods, cold compile (``bench_results``);
+- :mod:`omni_vehicle.benchmarks.plant`, :mod:`~omni_vehicle.benchmarks.friction`,
+  :mod:`~omni_vehicle.benchmarks.foxglove`, :mod:`~omni_vehicle.benchmarks.study`: the plant
+  node, the friction contact model, the Foxglove bridge, design studies.
 - :mod:`omni_vehicle.benchmarks.latency`: cmd_vel -> pod_setpoints latency of a kinematics
   process (``latency_results``).
 - :mod:`omni_vehicle.benchmarks.system`: the load run (three 1 kHz cmd_vel floods against plant,
@@ -10,5 +15,6 @@
   own benchmark).
 
 The plant's CPU share at real time is measured by ``omni_vehicle.benchmarks.plant``
-(``measure_cpu_share``), not repeated here.
+(``measure_cpu_share``), not repeated here. Node processes (isolated environment, command lines,
+CPU time, lifetime) are :mod:`omni_vehicle.benchmarks.process`, shared with the system tests.
 """

@@ -12,8 +12,8 @@ The latency therefore includes the wait for the kinematics node's next control t
 period (10 ms at the default ``rate_hz`` 100, 5 ms on average), plus two DDS hops and the Python
 callbacks. Numbers are printed, never asserted (``python -m omni_vehicle.benchmarks.latency``).
 
-Also here, shared with :mod:`omni_vehicle.benchmarks.system`: the environment and command
-lines of node processes and the A/B classification of setpoints.
+Also here, shared with :mod:`omni_vehicle.benchmarks.system`: the A/B classification of
+setpoints (node processes: :mod:`omni_vehicle.benchmarks.process`).
 """
 
 from __future__ import annotations
@@ -23,15 +23,15 @@ import json
 import math
 import os
 import random
-import signal
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+
+from omni_vehicle.benchmarks.process import Processes, node_command, use_ros_env
 
 #: The two commands alternated: (v_x, v_y, omega) in body axes; IK differs by the yaw rate.
 TWIST_A = (0.1, 0.0, 0.05)
@@ -45,87 +45,6 @@ FORWARD_BETA = (
 
 #: Kinematics parameters of the benchmarks: a switch of command is executed in one period.
 FAST_KINEMATICS = {"max_linear_accel_mps2": 100.0, "max_angular_accel_radps2": 100.0}
-
-
-def ros_env() -> dict:
-    """The environment of benchmark processes: loopback DDS, a random domain unless one is set."""
-    env = dict(os.environ)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(10, 99)))
-    env.pop("ROS_STATIC_PEERS", None)
-    env.setdefault("PYTHONUNBUFFERED", "1")
-    env.setdefault("MPLBACKEND", "Agg")
-    return env
-
-
-def use_ros_env() -> dict:
-    """Apply :func:`ros_env` to this process (before rclpy is initialised) and return it."""
-    env = ros_env()
-    for key in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID", "PYTHONUNBUFFERED"):
-        os.environ[key] = env[key]
-    os.environ.pop("ROS_STATIC_PEERS", None)
-    return env
-
-
-def node_command(node: str, namespace: str, **params) -> list[str]:
-    """``python -m omni_vehicle.cli <node> --ros-args -r __ns:=<namespace> -p k:=v ...``."""
-    argv = [sys.executable, "-m", "omni_vehicle.cli", node, "--ros-args", "-r",
-            f"__ns:={namespace}"]
-    for name, value in params.items():
-        if isinstance(value, bool):
-            value = "true" if value else "false"
-        elif isinstance(value, (list, tuple)):
-            value = "[" + ", ".join(str(v) for v in value) + "]"
-        argv += ["-p", f"{name}:={value}"]
-    return argv
-
-
-class Processes:
-    """Child processes with their output in ``log_dir``; SIGINT on :meth:`stop_all`."""
-
-    def __init__(self, log_dir: Path, env: dict):
-        self.log_dir = Path(log_dir)
-        self.env = env
-        self.procs: dict[str, subprocess.Popen] = {}
-        self._logs: dict[str, object] = {}
-
-    def start(self, name: str, argv: list[str], stdout_to_file: bool = True) -> subprocess.Popen:
-        log = open(self.log_dir / f"{name}.log", "wb")  # noqa: SIM115 - closed in stop()
-        self._logs[name] = log
-        proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=log,
-                                stderr=subprocess.STDOUT, env=self.env,
-                                start_new_session=True)
-        self.procs[name] = proc
-        return proc
-
-    def output(self, name: str) -> str:
-        return (self.log_dir / f"{name}.log").read_text(errors="replace")
-
-    def stop(self, name: str, sig: int = signal.SIGINT, timeout_s: float = 15.0) -> int:
-        proc = self.procs.pop(name)
-        if proc.poll() is None:
-            proc.send_signal(sig)
-            try:
-                proc.wait(timeout=timeout_s)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=5.0)
-        self._logs.pop(name).close()
-        return proc.returncode
-
-    def stop_all(self, sig: int = signal.SIGINT) -> dict[str, int]:
-        return {name: self.stop(name, sig) for name in list(self.procs)}
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        for name, proc in list(self.procs.items()):
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait(timeout=5.0)
-            self._logs.pop(name).close()
-        self.procs.clear()
 
 
 def setpoint_sign(msg, vehicle) -> int:
@@ -216,7 +135,7 @@ def latency_results(n: int = 200, rate_hz: float = 100.0, timeout_s: float = 120
         def spin_until(cond, limit_s: float) -> bool:
             end = min(time.monotonic() + limit_s, deadline)
             while not cond():
-                if time.monotonic() > end or procs.procs["kinematics"].poll() is not None:
+                if time.monotonic() > end or not procs.procs["kinematics"].alive():
                     return False
                 ex.spin_once(timeout_sec=0.005)
             return True

@@ -25,28 +25,15 @@ import statistics
 import subprocess
 import sys
 import time
-from pathlib import Path
 
-#: Working directory of the benchmark's subprocesses (the checkout, or wherever it is installed).
-REPO = Path(__file__).resolve().parents[2]
+from omni_vehicle.benchmarks.process import REPO, cpu_seconds, node_command, ros_env, use_ros_env
 
 CPU_TARGET_PCT = 25.0
 RTF_TARGET = 20.0
 
-
-def _ros_env() -> dict:
-    env = dict(os.environ)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 80))
-    env.pop("ROS_STATIC_PEERS", None)
-    env.setdefault("PYTHONUNBUFFERED", "1")
-    return env
-
-
-def _cpu_seconds(pid: int) -> float:
-    """User + system CPU time of a process, s (fields 14 and 15 of /proc/<pid>/stat)."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+# The names benchmarks/foxglove.py imports from here (it should import them from .process).
+_cpu_seconds = cpu_seconds
+_ros_env = ros_env
 
 
 # --------------------------------------------------------------------------------------------
@@ -63,36 +50,12 @@ def measure_cpu_share(duration_s: float = 10.0, warmup_s: float = 4.0) -> dict:
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
 
-    env = _ros_env()
-    os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
+    env = use_ros_env()
     ns = f"/bench_{os.getpid()}"
-    cli = [sys.executable, "-m", "omni_vehicle.cli"]
-    plant = subprocess.Popen(
-        cli
-        + [
-            "plant",
-            "--ros-args",
-            "-r",
-            f"__ns:={ns}",
-            "-p",
-            "dt_s:=0.001",
-            "-p",
-            "publish_rate_hz:=100.0",
-            "-p",
-            "real_time_factor:=1.0",
-        ],
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        cwd=REPO,
-    )
-    kinematics = subprocess.Popen(
-        cli + ["kinematics", "--ros-args", "-r", f"__ns:={ns}", "-p", "cmd_vel_timeout_s:=0.0"],
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        cwd=REPO,
-    )
+    quiet = {"env": env, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "cwd": REPO}
+    plant = subprocess.Popen(node_command("plant", ns, dt_s=0.001, publish_rate_hz=100.0,
+                                          real_time_factor=1.0), **quiet)
+    kinematics = subprocess.Popen(node_command("kinematics", ns, cmd_vel_timeout_s=0.0), **quiet)
     ctx = Context()
     rclpy.init(context=ctx)
     executor = SingleThreadedExecutor(context=ctx)
@@ -125,11 +88,11 @@ def measure_cpu_share(duration_s: float = 10.0, warmup_s: float = 4.0) -> dict:
     try:
         spin(warmup_s, command)
         start_joint_states = counts["joint_states"]
-        wall0, cpu0 = time.monotonic(), _cpu_seconds(plant.pid)
+        wall0, cpu0 = time.monotonic(), cpu_seconds(plant.pid)
         t_prev, c_prev = wall0, cpu0
         while time.monotonic() - wall0 < duration_s:
             spin(1.0, command)
-            t, c = time.monotonic(), _cpu_seconds(plant.pid)
+            t, c = time.monotonic(), cpu_seconds(plant.pid)
             shares.append(100.0 * (c - c_prev) / (t - t_prev))
             t_prev, c_prev = t, c
         total = 100.0 * (c_prev - cpu0) / (t_prev - wall0)
@@ -176,8 +139,7 @@ def measure_fast_rtf(
     from omni_vehicle.nodes.maneuver import ManeuverNode
     from omni_vehicle.nodes.plant import PlantNode
 
-    env = _ros_env()
-    os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
+    use_ros_env()
     ctx = Context()
     rclpy.init(context=ctx)
     if executor_kind == "events":
@@ -244,7 +206,7 @@ def _fast_rtf_isolated(executor_kind: str, lockstep: bool, deadline_s: float = 6
         str(deadline_s),
     ]
     result = subprocess.run(
-        argv, capture_output=True, text=True, env=_ros_env(), cwd=REPO, timeout=deadline_s + 120.0
+        argv, capture_output=True, text=True, env=ros_env(), cwd=REPO, timeout=deadline_s + 120.0
     )
     lines = [line for line in result.stdout.splitlines() if line.startswith("{")]
     if result.returncode != 0 or not lines:

@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import random
 import shutil
 import signal
 import statistics
@@ -33,16 +32,12 @@ import tempfile
 import time
 from pathlib import Path
 
+from omni_vehicle.benchmarks.process import cpu_seconds, use_ros_env
+
 JOINT_RATE_HZ = 1000.0
 SLOW_RATE_HZ = 100.0
 N_PODS = 4
 TOPICS = ("joint_states", "odom", "traction", "diagnostics")
-
-
-def _cpu_seconds(pid: int) -> float:
-    """utime + stime of process ``pid`` in s (Linux /proc)."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def _messages():
@@ -101,8 +96,7 @@ def bench_results(duration_s: float = 60.0, compression: str = "zstd",
         ``bytes_per_s``, ``messages_per_s``, ``compression``, ``recorder_exit_status``,
         ``bag_complete``. ``keep_bag``: a directory to copy the recorded bag to.
     """
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(120, 199)))
+    use_ros_env()
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
@@ -162,7 +156,7 @@ def bench_results(duration_s: float = 60.0, compression: str = "zstd",
             rates = {t: JOINT_RATE_HZ if t == "joint_states" else SLOW_RATE_HZ for t in TOPICS}
             cpu_samples: list[float] = []
             start = time.monotonic()
-            cpu_start = last_cpu = _cpu_seconds(proc.pid)
+            cpu_start = last_cpu = cpu_seconds(proc.pid)
             last_sample = start
 
             def tick() -> None:
@@ -176,7 +170,7 @@ def bench_results(duration_s: float = 60.0, compression: str = "zstd",
                         pubs[topic].publish(builders[topic](stamp, published[topic]))
                         published[topic] += 1
                 if now - last_sample >= 1.0:
-                    cpu = _cpu_seconds(proc.pid)
+                    cpu = cpu_seconds(proc.pid)
                     cpu_samples.append(100.0 * (cpu - last_cpu) / (now - last_sample))
                     last_cpu, last_sample = cpu, now
 
@@ -186,7 +180,7 @@ def bench_results(duration_s: float = 60.0, compression: str = "zstd",
             tick()
             timer.cancel()
             wall = time.monotonic() - start
-            cpu_total = _cpu_seconds(proc.pid) - cpu_start
+            cpu_total = cpu_seconds(proc.pid) - cpu_start
             drain_until = time.monotonic() + 1.5  # let the last flush period reach the disk
             while time.monotonic() < drain_until:
                 executor.spin_once(timeout_sec=0.05)

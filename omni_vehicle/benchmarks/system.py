@@ -41,12 +41,10 @@ from omni_vehicle.benchmarks.latency import (
     FAST_KINEMATICS,
     TWIST_A,
     TWIST_B,
-    Processes,
-    node_command,
     percentile,
     setpoint_sign,
-    use_ros_env,
 )
+from omni_vehicle.benchmarks.process import Processes, node_command, use_ros_env
 
 #: Topics the load run records.
 LOAD_TOPICS = ("cmd_vel", "pod_setpoints", "joint_states", "odom")
@@ -200,7 +198,7 @@ def _wait(ex, condition, timeout_s: float, what: str, procs: Processes, watch=()
     end = time.monotonic() + timeout_s
     while not condition():
         for name in watch:
-            if name in procs.procs and procs.procs[name].poll() is not None:
+            if name in procs.procs and not procs.procs[name].alive():
                 raise RuntimeError(f"{name} exited while waiting for {what}:\n"
                                    f"{procs.output(name)}")
         if time.monotonic() > end:
@@ -276,7 +274,7 @@ def run_load(out_dir: Path, duration_s: float = 10.0, n_floods: int = 3,
                   startup_timeout_s, "every flood to match both subscribers", procs,
                   suite + tuple(flood_names))
             go_file.touch()  # all floods start within a few ms of each other
-            _wait(ex, lambda: all(procs.procs[n].poll() is not None for n in flood_names),
+            _wait(ex, lambda: all(not procs.procs[n].alive() for n in flood_names),
                   startup_timeout_s + duration_s + 30.0, "the floods to finish", procs, suite)
             # The recorder has every acknowledged message; a last spin lets the probe settle.
             exit_codes = {}

@@ -10,33 +10,19 @@ the session's random ``ROS_DOMAIN_ID`` (test/conftest.py) keeps other runs out.
 from __future__ import annotations
 
 import math
-import signal
 from pathlib import Path
 
 import yaml
-from harness import NodeProcess, cli_command, spin_until
+from harness import spin_until
 
 from omni_vehicle import interfaces
+from omni_vehicle.benchmarks.process import Processes, node_command, ros_args
+
+__all__ = ["SUITE_TOPICS", "Probe", "Suite", "node_command", "odom_speed", "ros_args",
+           "write_short_scenario"]
 
 #: Topics the end-to-end bag must hold (the demo's list: everything the report reads).
 SUITE_TOPICS = interfaces.SUITE_TOPICS
-
-
-def ros_args(namespace: str, **params) -> list[str]:
-    """``--ros-args -r __ns:=<namespace> -p name:=value ...`` (bools in ROS spelling)."""
-    args = ["--ros-args", "-r", f"__ns:={namespace}"]
-    for name, value in params.items():
-        if isinstance(value, bool):
-            value = "true" if value else "false"
-        elif isinstance(value, (list, tuple)):
-            value = "[" + ", ".join(str(v) for v in value) + "]"
-        args += ["-p", f"{name}:={value}"]
-    return args
-
-
-def node_command(node: str, namespace: str, **params) -> list[str]:
-    """The command line of ``omni-vehicle <node>`` in ``namespace`` with ``params``."""
-    return cli_command(node, *ros_args(namespace, **params))
 
 
 def write_short_scenario(path: Path, segment_s: float = 1.0) -> Path:
@@ -67,46 +53,9 @@ def write_short_scenario(path: Path, segment_s: float = 1.0) -> Path:
     return path
 
 
-class Suite:
-    """Node processes started by name; :meth:`stop_all` returns ``{name: exit status}``."""
-
-    def __init__(self, log_dir: Path):
-        self.log_dir = Path(log_dir)
-        self.procs: dict[str, NodeProcess] = {}
-        self._starts: dict[str, int] = {}
-
-    def start(self, name: str, argv: list[str]) -> NodeProcess:
-        """Start ``name``; a restart gets its own log file (``plant.2.log``, ...)."""
-        self._starts[name] = self._starts.get(name, 0) + 1
-        suffix = "" if self._starts[name] == 1 else f".{self._starts[name]}"
-        proc = NodeProcess(argv, self.log_dir / f"{name}{suffix}.log")
-        self.procs[name] = proc
-        return proc
-
-    def check_alive(self, *names: str) -> None:
-        """Fail with the process's output if one of ``names`` (default: all) has exited."""
-        for name in names or tuple(self.procs):
-            proc = self.procs[name]
-            assert proc.alive(), f"{name} exited with {proc.proc.returncode}:\n{proc.output()}"
-
-    def stop(self, name: str, sig: int = signal.SIGINT) -> int:
-        return self.procs.pop(name).stop(sig)
-
-    def stop_all(self, sig: int = signal.SIGINT) -> dict[str, int]:
-        return {name: self.stop(name, sig) for name in list(self.procs)}
-
-    def logs(self) -> str:
-        return "\n".join(
-            f"----- {name}\n{p.log_path.read_text(errors='replace')}"
-            for name, p in self.procs.items()
-        )
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        for proc in self.procs.values():
-            proc.__exit__(*exc)  # SIGKILL whatever is still running
+#: Node processes started by name; :meth:`~Processes.stop_all` returns ``{name: exit status}``,
+#: a restart gets its own log file (``plant.2.log``).
+Suite = Processes
 
 
 class Probe:

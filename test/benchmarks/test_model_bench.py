@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from omni_vehicle.model.bench import N_SCALING, format_results, ring_vehicle
+from omni_vehicle.benchmarks.model import N_SCALING, format_results, ring_vehicle
 
 
 def test_ring_vehicles_for_scaling_are_valid():

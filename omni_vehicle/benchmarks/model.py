@@ -10,8 +10,8 @@ loads, tire resistance and the dynamics solve with multipliers in every step:
 * ``n_scaling``: the per-step costs for N = 3, 4, 8, 16, 32, 64 pods;
 * ``cold_compile_s``: import + first steps in a fresh process with an empty numba cache.
 
-``omni-vehicle bench --only model`` prints them as a table; ``omni-vehicle bench`` calls
-:func:`bench_results` too.
+``omni-vehicle bench --only model`` prints them (:func:`format_results` as a table); the model
+itself (:mod:`omni_vehicle.model`) holds no benchmark code.
 """
 
 from __future__ import annotations
@@ -27,8 +27,8 @@ import time
 
 import numpy as np
 
-from .simulator import BatchSimulator, Simulator
-from .vehicle import Pod, Vehicle
+from omni_vehicle.benchmarks.process import REPO
+from omni_vehicle.model import BatchSimulator, Pod, Simulator, Vehicle
 
 N_SCALING = (3, 4, 8, 16, 32, 64)
 
@@ -116,8 +116,7 @@ def cold_compile_seconds() -> tuple[float, float]:
     """(wall, CPU) seconds of import + first Simulator/BatchSimulator steps, empty numba cache."""
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-        env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
+        env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
         out = subprocess.run([sys.executable, "-c", _COLD_SCRIPT], env=env, check=True,
                              capture_output=True, text=True, timeout=900)
         wall, cpu = out.stdout.strip().splitlines()[-1].split()
