@@ -8,27 +8,16 @@ beta_i counter-clockwise from the radial direction; a positive wheel rate rolls 
 multipliers are ground forces on the wheels, lambda_roll along +h_i, lambda_lat along +n_i.
 """
 
-from .dynamics import (
-    kinetic_energy,
-    mass_matrix,
-    reduced_dynamics,
-    solve_dynamics,
-    solve_dynamics_dense,
-)
+from .angles import wrap_angle
+from .dynamics import reduced_dynamics, solve_dynamics
+from .dynamics_dense import kinetic_energy, mass_matrix, solve_dynamics_dense
 from .geometry import constraint_matrix, joint_rate_matrix, pod_frames
 from .kinematics import InverseKinematics, forward_kinematics, inverse_kinematics
 from .loads import wheel_loads
 from .motors import ControllerConfig
-from .simulator import (
-    CONTACT_MODELS,
-    OUTPUT_FIELDS,
-    BatchSimulator,
-    EnergyAudit,
-    SimResult,
-    Simulator,
-    StepOutput,
-    simulate,
-)
+from .offline import simulate
+from .outputs import CONTACT_MODELS, OUTPUT_FIELDS, EnergyAudit, SimResult, StepOutput
+from .simulator import BatchSimulator, Simulator
 from .state import SimState
 from .surface import Region, Surface, load_surface
 from .tire import tire_resistance, turning_friction_limit
@@ -68,4 +57,5 @@ __all__ = [
     "tire_resistance",
     "turning_friction_limit",
     "wheel_loads",
+    "wrap_angle",
 ]

@@ -34,6 +34,7 @@ import numpy as np
 
 #: Modules holding the model's compiled kernels.
 KERNEL_MODULES = (
+    "omni_vehicle.model.angles",
     "omni_vehicle.model._stepper",
     "omni_vehicle.model.dynamics",
     "omni_vehicle.model.geometry",
@@ -111,9 +112,10 @@ def warm_up() -> float:
 
     Runs, on the default vehicle: one :class:`Simulator` step, one :class:`BatchSimulator` step
     (one thread), :class:`InverseKinematics`, :func:`inverse_kinematics`,
-    :func:`forward_kinematics`, :func:`pod_frames`, :func:`wheel_loads`,
-    :func:`tire_resistance`, :func:`solve_dynamics` and :func:`reduced_dynamics`. With a warm
-    cache this takes about a second (loading); cold, about :data:`COLD_COMPILE_S`.
+    :func:`forward_kinematics`, :func:`pod_frames`, :func:`~.angles.wrap_angle`,
+    :func:`wheel_loads`, :func:`tire_resistance`, :func:`solve_dynamics` and
+    :func:`reduced_dynamics`. With a warm cache this takes about a second (loading); cold, about
+    :data:`COLD_COMPILE_S`.
     """
     t0 = time.perf_counter()
     from . import (
@@ -129,6 +131,7 @@ def warm_up() -> float:
         tire_resistance,
         wheel_loads,
     )
+    from .angles import wrap_angle
 
     vehicle = Vehicle.default()
     n = vehicle.n_pods
@@ -142,6 +145,7 @@ def warm_up() -> float:
     inverse_kinematics(vehicle, twist, zeros)
     forward_kinematics(vehicle, zeros, beta_dot, phi_dot)
     pod_frames(vehicle, zeros)
+    wrap_angle(zeros)
     loads = wheel_loads(vehicle, zeros)
     tire_resistance(vehicle, loads, phi_dot, zeros)
     u = np.concatenate([twist, beta_dot, phi_dot])

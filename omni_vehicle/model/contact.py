@@ -77,7 +77,7 @@ from ._pack import (
     W_TTURN,
     W_TW,
 )
-from .geometry import omega_coefficients, row_rates
+from .geometry import joint_rate_rows, omega_coefficients, row_rates, row_residuals
 
 #: Slip speed below which a contact counts as sticking, m/s.
 SLIP_TINY_MPS = 1e-9
@@ -137,9 +137,8 @@ def _pod_terms(pp, i, hx, hy, vx, vy, w, bd):
 @ijit
 def slip_rows(pp, i, hx, hy, vx, vy, w, bd, pd):
     """Contact-point slip velocity of pod i along +h and +n, m/s (the rows of A u, compiled)."""
-    rw, lw = omega_coefficients(pp[i, P_SX], pp[i, P_SY], pp[i, P_D], hx, hy)
-    return (hx * vx + hy * vy + w * rw - pp[i, P_R] * pd,
-            -hy * vx + hx * vy + w * lw + pp[i, P_D] * bd)
+    return row_residuals(pp[i, P_SX], pp[i, P_SY], pp[i, P_D], pp[i, P_R], hx, hy, vx, vy, w,
+                         bd, pd)
 
 
 @jit
@@ -216,12 +215,8 @@ def mixed_core(pp, vp, pw, vx, vy, w, fx, fy, mz, want_lambda, zdd):
             droll, dlat = row_rates(pp[i, P_SX], pp[i, P_SY], hx, hy, vx, vy, w, bdi)
             bddp = -dlat * invd
             fddp = droll * invr
-            gb0 = -nx * invd
-            gb1 = -ny * invd
-            gb2 = -lw * invd
-            gf0 = hx * invr
-            gf1 = hy * invr
-            gf2 = rw * invr
+            gb0, gb1, gb2, gf0, gf1, gf2 = joint_rate_rows(pp[i, P_SX], pp[i, P_SY], pp[i, P_D],
+                                                           invd, invr, hx, hy)
             isp = pp[i, P_ISPIN]
             fb = qb - hb - mbb * bddp
             ff = qf - isp * fddp

@@ -19,12 +19,17 @@ velocity.
 
 Two solvers:
 
-* :func:`solve_dynamics_dense`: the saddle-point system of the corrected Eq. 20 (ERRATA row
-  layout), dense, the reference.
-* :func:`solve_dynamics` (compiled, O(N)): Pi is diagonal (d_i on beta_dot, -r_i on phi_dot), so
-  u = T(beta) zeta_dot + u_p with T = [I; -Pi^-1 Gamma] (corrected Eq. 6); T^T removes the
-  multipliers, leaving the 3 x 3 system (T^T M T) zeta_ddot = T^T (Q - h - M u_p); the
-  multipliers then follow pod by pod from the joint rows, Pi^T lambda = (M u_dot + h - Q)_joints.
+* :func:`~omni_vehicle.model.dynamics_dense.solve_dynamics_dense`: the saddle-point system of
+  the corrected Eq. 20 (ERRATA row layout), dense, the reference (with M, h, Q and the kinetic
+  energy, in :mod:`.dynamics_dense`).
+* :func:`solve_dynamics` (compiled, O(N), :func:`dynamics_core`): any u, also one that violates
+  the constraints (the Baumgarte term acts on A u), so it serves users who integrate the full u
+  themselves, and it is the fast reference the simulator's twist-space solve
+  (:func:`reduced_core`) is tested against.
+  How it solves: Pi is diagonal (d_i on beta_dot, -r_i on phi_dot), so u = T(beta) zeta_dot +
+  u_p with T = [I; -Pi^-1 Gamma] (corrected Eq. 6); T^T removes the multipliers, leaving the
+  3 x 3 system (T^T M T) zeta_ddot = T^T (Q - h - M u_p); the multipliers then follow pod by
+  pod from the joint rows, Pi^T lambda = (M u_dot + h - Q)_joints.
 
 Constraint stabilisation (Baumgarte): the acceleration constraint is
 A u_dot = -dA/dt u - kappa A u. The simulator integrates zeta_dot and recomputes u = T zeta_dot,
@@ -75,15 +80,17 @@ from ._pack import (
     W_TW,
     pack_vehicle,
 )
+from .dynamics_dense import _check_finite_result, _check_inputs
 from .geometry import (
     check_array,
-    constraint_matrix,
-    constraint_matrix_rate,
     heading,
+    joint_rate_rows,
     joint_rates,
     omega_coefficients,
     row_rates,
+    row_residuals,
 )
+from .state import u_size
 from .vehicle import Vehicle
 
 #: Rows of the scratch array the compiled solve needs, shape (NWORK, N).
@@ -169,21 +176,14 @@ def dynamics_core(pp, vp, hxs, hys, vx, vy, w, bd, pd, qz0, qz1, qz2, qb, qf, ka
         h2 += m * (-qy * bx + qx * by)
         hb = m * c * (nx * bx + ny * by)
         # Acceleration constraint rows: A u_dot = -dA/dt u - kappa A u.
-        rw, lw = omega_coefficients(sx, sy, d, hx, hy)
         droll, dlat = row_rates(sx, sy, hx, hy, vx, vy, w, bdi)
-        aroll = hx * vx + hy * vy + w * rw - r * pd[i]
-        alat = nx * vx + ny * vy + w * lw + d * bdi
+        aroll, alat = row_residuals(sx, sy, d, r, hx, hy, vx, vy, w, bdi, pd[i])
         invd = 1.0 / d
         invr = 1.0 / r
         bddp = (-dlat - kappa * alat) * invd
         fddp = (droll + kappa * aroll) * invr
         # Joint-rate map rows of T (corrected Eq. 6).
-        gb0 = -nx * invd
-        gb1 = -ny * invd
-        gb2 = -lw * invd
-        gf0 = hx * invr
-        gf1 = hy * invr
-        gf2 = rw * invr
+        gb0, gb1, gb2, gf0, gf1, gf2 = joint_rate_rows(sx, sy, d, invd, invr, hx, hy)
         fb = qb[i] - hb - mbb * bddp
         ff = qf[i] - isp * fddp
         # Reduced mass matrix T^T M T.
@@ -366,7 +366,7 @@ def reduced_dynamics(vehicle: Vehicle, beta, twist_body, tau_steer, tau_wheel, w
     """
     n = vehicle.n_pods
     twist = check_array("twist_body", twist_body, (3,), batch=False)
-    beta, _, ts, tw, wr, tr, tt = _check_inputs(vehicle, beta, np.zeros(3 + 2 * n), tau_steer,
+    beta, _, ts, tw, wr, tr, tt = _check_inputs(vehicle, beta, np.zeros(u_size(n)), tau_steer,
                                                 tau_wheel, wrench_body, tau_roll, tau_turn)
     pp, vp = pack_vehicle(vehicle)
     pw = np.zeros((NPW, n))
@@ -386,44 +386,6 @@ def _solve_kernel(pp, vp, beta, u, qz, qb, qf, kappa, acc, lam_roll, lam_lat, hx
         hx[i], hy[i] = heading(pp[i, P_ALPHA], beta[i])
     return dynamics_core(pp, vp, hx, hy, u[0], u[1], u[2], u[3:3 + n], u[3 + n:3 + 2 * n],
                          qz[0], qz[1], qz[2], qb, qf, kappa, acc, lam_roll, lam_lat, work)
-
-
-def _check_inputs(vehicle, beta, u, tau_steer, tau_wheel, wrench_body, tau_roll, tau_turn):
-    n = vehicle.n_pods
-    beta = check_array("beta", beta, (n,), batch=False)
-    u = check_array("u", u, (3 + 2 * n,), batch=False)
-    ts = check_array("tau_steer", tau_steer, (n,), batch=False)
-    tw = check_array("tau_wheel", tau_wheel, (n,), batch=False)
-    wr = check_array("wrench_body", wrench_body, (3,), batch=False)
-    tr = np.zeros(n) if tau_roll is None else check_array("tau_roll", tau_roll, (n,), batch=False)
-    tt = np.zeros(n) if tau_turn is None else check_array("tau_turn", tau_turn, (n,), batch=False)
-    return beta, u, ts, tw, wr, tr, tt
-
-
-def _check_finite_result(*arrays) -> None:
-    """Never hand back NaN/inf silently (finite inputs so large that the solve overflowed)."""
-    for a in arrays:
-        if not np.all(np.isfinite(a)):
-            raise FloatingPointError("dynamics solve overflowed: inputs too large")
-
-
-def generalized_forces(vehicle: Vehicle, tau_steer, tau_wheel, wrench_body, tau_roll=None,
-                       tau_turn=None) -> np.ndarray:
-    """Q, shape (3 + 2N,): motor torques, external wrench and tire resistances.
-
-    The turning moment of tire i (about z, on the pod) does work on the pod's absolute yaw rate
-    omega + beta_dot_i, so it enters the omega row and the beta_dot_i row.
-    """
-    n = vehicle.n_pods
-    _, _, ts, tw, wr, tr, tt = _check_inputs(vehicle, np.zeros(n), np.zeros(3 + 2 * n),
-                                             tau_steer, tau_wheel, wrench_body, tau_roll,
-                                             tau_turn)
-    q = np.empty(3 + 2 * n)
-    q[0:2] = wr[0:2]
-    q[2] = wr[2] + tt.sum()
-    q[3:3 + n] = ts + tt
-    q[3 + n:] = tw + tr
-    return q
 
 
 def solve_dynamics(vehicle: Vehicle, beta, u, tau_steer, tau_wheel, wrench_body, *,
@@ -463,7 +425,7 @@ def solve_dynamics(vehicle: Vehicle, beta, u, tau_steer, tau_wheel, wrench_body,
         raise ValueError(f"baumgarte_per_s must be finite and >= 0, got {baumgarte_per_s!r}")
     pp, vp = pack_vehicle(vehicle)
     qz = np.array([wr[0], wr[1], wr[2] + tt.sum()])
-    acc = np.empty(3 + 2 * n)
+    acc = np.empty(u_size(n))
     lr = np.empty(n)
     ll = np.empty(n)
     ok = _solve_kernel(pp, vp, beta, u, qz, ts + tt, tw + tr, kappa, acc, lr, ll,
@@ -472,130 +434,3 @@ def solve_dynamics(vehicle: Vehicle, beta, u, tau_steer, tau_wheel, wrench_body,
         raise FloatingPointError("reduced mass matrix is singular")
     _check_finite_result(acc, lr, ll)
     return acc, lr, ll
-
-
-# ---------------------------------------------------------------------------------------------
-# Dense reference
-# ---------------------------------------------------------------------------------------------
-
-
-def _body_jacobians(vehicle: Vehicle, beta: np.ndarray, u: np.ndarray):
-    """Yield (mass, J (2, 3+2N), b (2,), yaw_inertia, w (3+2N,)) for every rigid body."""
-    n = vehicle.n_pods
-    pp, vp = pack_vehicle(vehicle)
-    size = 3 + 2 * n
-    vx, vy, w = u[0:3]
-    zxv = np.array([-vy, vx])
-    e_w = np.zeros(size)
-    e_w[2] = 1.0
-    # chassis
-    j = np.zeros((2, size))
-    j[0, 0] = j[1, 1] = 1.0
-    yield vp[V_MCH], j, w * zxv, vp[V_ICH], e_w
-    # payload
-    xc, yc = vp[V_XC], vp[V_YC]
-    j = np.zeros((2, size))
-    j[0, 0] = j[1, 1] = 1.0
-    j[0, 2], j[1, 2] = -yc, xc
-    yield vp[V_MPAY], j, w * zxv - w * w * np.array([xc, yc]), vp[V_IPAY], e_w
-    for i in range(n):
-        hx, hy = heading(pp[i, P_ALPHA], beta[i])
-        h = np.array([hx, hy])
-        nrm = np.array([-hy, hx])
-        c = pp[i, P_C]
-        q = pp[i, [P_SX, P_SY]] + c * h
-        bd = u[3 + i]
-        j = np.zeros((2, size))
-        j[0, 0] = j[1, 1] = 1.0
-        j[0, 2], j[1, 2] = -q[1], q[0]
-        j[:, 3 + i] = c * nrm
-        # dJ/dt u = -c beta_dot (omega + beta_dot) h; omega z x V = omega z x v - omega^2 q
-        # - omega c beta_dot h.
-        b = w * zxv - w * w * q - c * bd * (2.0 * w + bd) * h
-        wy = e_w.copy()
-        wy[3 + i] = 1.0
-        yield pp[i, P_M], j, b, pp[i, P_IYAW], wy
-        # wheel spin (a "body" with no translating mass of its own)
-        ws = np.zeros(size)
-        ws[3 + n + i] = 1.0
-        yield 0.0, np.zeros((2, size)), np.zeros(2), pp[i, P_ISPIN], ws
-
-
-def mass_matrix(vehicle: Vehicle, beta) -> np.ndarray:
-    """M(beta), shape (3 + 2N, 3 + 2N), symmetric positive definite (dense)."""
-    n = vehicle.n_pods
-    beta = check_array("beta", beta, (n,), batch=False)
-    size = 3 + 2 * n
-    m = np.zeros((size, size))
-    for mass, j, _, inertia, wv in _body_jacobians(vehicle, beta, np.zeros(size)):
-        m += mass * j.T @ j + inertia * np.outer(wv, wv)
-    return m
-
-
-def velocity_terms(vehicle: Vehicle, beta, u) -> np.ndarray:
-    """h(beta, u), shape (3 + 2N,): centripetal, Coriolis and rotating-frame terms (dense)."""
-    n = vehicle.n_pods
-    beta = check_array("beta", beta, (n,), batch=False)
-    u = check_array("u", u, (3 + 2 * n,), batch=False)
-    h = np.zeros(3 + 2 * n)
-    for mass, j, b, _, _ in _body_jacobians(vehicle, beta, u):
-        h += mass * j.T @ b
-    return h
-
-
-def kinetic_energy(vehicle: Vehicle, beta, u) -> float:
-    """T = u^T M(beta) u / 2, J."""
-    n = vehicle.n_pods
-    u = check_array("u", u, (3 + 2 * n,), batch=False)
-    return 0.5 * float(u @ mass_matrix(vehicle, beta) @ u)
-
-
-def saddle_point_system(vehicle: Vehicle, beta, u, tau_steer, tau_wheel, wrench_body, *,
-                        tau_roll=None, tau_turn=None, baumgarte_per_s: float = 0.0):
-    """The corrected Eq. 20 as a dense matrix and right-hand side.
-
-    Unknowns ``[zeta_ddot (3), beta_ddot (N), phi_ddot (N), lambda_lat (N), lambda_roll (N)]``
-    (lambda_beta = lateral, lambda_phi = rolling, as in the paper); block rows (ERRATA)
-    ``[M_zeta, M_zb, 0, -C_1^T, -J_1^T]; [M_zb^T, M_beta, 0, -C_2^T, 0];
-    [0, 0, I_phi, 0, -J_2^T]; [C_1, C_2, 0, 0, 0]; [J_1, 0, J_2, 0, 0]``.
-
-    Returns
-    -------
-    K : ndarray, shape (3 + 4N, 3 + 4N)
-    rhs : ndarray, shape (3 + 4N,)
-    """
-    n = vehicle.n_pods
-    beta, u, ts, tw, wr, tr, tt = _check_inputs(vehicle, beta, u, tau_steer, tau_wheel,
-                                                wrench_body, tau_roll, tau_turn)
-    m = mass_matrix(vehicle, beta)
-    h = velocity_terms(vehicle, beta, u)
-    q = generalized_forces(vehicle, ts, tw, wr, tr, tt)
-    a = constraint_matrix(vehicle, beta)  # rows: rolling 1..N (J), lateral 1..N (C)
-    adot_u = constraint_matrix_rate(vehicle, beta, u)
-    # Reorder constraint rows to the paper's [C (lateral); J (rolling)].
-    order = np.r_[n:2 * n, 0:n]
-    a = a[order]
-    adot_u = adot_u[order]
-    size = 3 + 2 * n
-    k = np.zeros((size + 2 * n, size + 2 * n))
-    k[:size, :size] = m
-    k[:size, size:] = -a.T
-    k[size:, :size] = a
-    rhs = np.concatenate([q - h, -adot_u - float(baumgarte_per_s) * (a @ u)])
-    return k, rhs
-
-
-def solve_dynamics_dense(vehicle: Vehicle, beta, u, tau_steer, tau_wheel, wrench_body, *,
-                         tau_roll=None, tau_turn=None, baumgarte_per_s: float = 0.0):
-    """Reference solve of the dense saddle-point system (:func:`saddle_point_system`).
-
-    Same parameters and returns as :func:`solve_dynamics`.
-    """
-    n = vehicle.n_pods
-    k, rhs = saddle_point_system(vehicle, beta, u, tau_steer, tau_wheel, wrench_body,
-                                 tau_roll=tau_roll, tau_turn=tau_turn,
-                                 baumgarte_per_s=baumgarte_per_s)
-    x = np.linalg.solve(k, rhs)
-    _check_finite_result(x)
-    size = 3 + 2 * n
-    return x[:size], x[size + n:size + 2 * n], x[size:size + n]

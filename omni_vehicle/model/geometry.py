@@ -11,8 +11,10 @@ No-slip constraints of pod i (corrected Eq. 4; a positive phi_dot rolls the whee
 * lateral row:  n_i . v + omega (s_i . h_i + d_i) + d_i beta_dot_i = 0  (s . h = L cos beta)
 
 Each row is the velocity of the wheel material at the contact point, projected on h_i or n_i.
-Kinematics, odometry, dynamics and wheel loads all call the helpers here; nothing else writes
-these sin/cos terms. The scalar helpers are compiled (numba) so that the kernels share them.
+Kinematics, odometry, dynamics, the contact model and wheel loads all call the helpers here;
+nothing else writes these sin/cos terms, the rows' residual (:func:`row_residuals`) or the rows
+of T (:func:`joint_rate_rows`). The scalar helpers are compiled (numba) so that the kernels
+share them.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import numpy as np
 
 from ._jit import ijit, jit
 from ._pack import P_ALPHA, P_D, P_R, P_SX, P_SY, pack_vehicle
+from .state import U_OMEGA, U_TWIST, U_VX, U_VY, u_beta_dot, u_phi_dot, u_size
 from .vehicle import Vehicle
 
 
@@ -60,6 +63,19 @@ def joint_rates(sx, sy, d, inv_d, inv_r, hx, hy, vx, vy, w):
     """
     rw, lw = omega_coefficients(sx, sy, d, hx, hy)
     return -(-hy * vx + hx * vy + w * lw) * inv_d, (hx * vx + hy * vy + w * rw) * inv_r
+
+
+@ijit
+def row_residuals(sx, sy, d, r, hx, hy, vx, vy, w, bd, pd):
+    """``(rolling, lateral)``: the pod's two rows of A u, m/s (corrected Eq. 4; compiled).
+
+    The velocity of the wheel material at the contact point along +h and +n: zero for a
+    rolling wheel, the slip velocity of a sliding one, the constraint residual otherwise.
+    Every residual of the model (forward kinematics, the dynamics' stabilisation term, the
+    contact model's slip) is this function.
+    """
+    rw, lw = omega_coefficients(sx, sy, d, hx, hy)
+    return hx * vx + hy * vy + w * rw - r * pd, -hy * vx + hx * vy + w * lw + d * bd
 
 
 @ijit
@@ -196,14 +212,16 @@ def constraint_matrix(vehicle: Vehicle, beta) -> np.ndarray:
     n = vehicle.n_pods
     fr = pod_frames(vehicle, check_array("beta", beta, (n,), batch=False))
     pp, _ = pack_vehicle(vehicle)
-    a = np.zeros((2 * n, 3 + 2 * n))
+    a = np.zeros((2 * n, u_size(n)))
     idx = np.arange(n)
-    a[idx, 0:2] = fr.heading
-    a[idx, 2] = fr.roll_omega_m
-    a[idx, 3 + n + idx] = -pp[:, P_R]
-    a[n + idx, 0:2] = fr.normal
-    a[n + idx, 2] = fr.lat_omega_m
-    a[n + idx, 3 + idx] = pp[:, P_D]
+    a[idx, U_VX] = fr.heading[:, 0]
+    a[idx, U_VY] = fr.heading[:, 1]
+    a[idx, U_OMEGA] = fr.roll_omega_m
+    a[idx, u_phi_dot(n).start + idx] = -pp[:, P_R]
+    a[n + idx, U_VX] = fr.normal[:, 0]
+    a[n + idx, U_VY] = fr.normal[:, 1]
+    a[n + idx, U_OMEGA] = fr.lat_omega_m
+    a[n + idx, u_beta_dot(n).start + idx] = pp[:, P_D]
     return a
 
 
@@ -220,13 +238,14 @@ def constraint_matrix_rate(vehicle: Vehicle, beta, u) -> np.ndarray:
     """
     n = vehicle.n_pods
     beta = check_array("beta", beta, (n,), batch=False)
-    u = check_array("u", u, (3 + 2 * n,), batch=False)
+    u = check_array("u", u, (u_size(n),), batch=False)
     pp, _ = pack_vehicle(vehicle)
+    beta_dot = u[u_beta_dot(n)]
     out = np.empty(2 * n)
     for i in range(n):
         hx, hy = heading(pp[i, P_ALPHA], beta[i])
-        out[i], out[n + i] = row_rates(pp[i, P_SX], pp[i, P_SY], hx, hy, u[0], u[1], u[2],
-                                       u[3 + i])
+        out[i], out[n + i] = row_rates(pp[i, P_SX], pp[i, P_SY], hx, hy, u[U_VX], u[U_VY],
+                                       u[U_OMEGA], beta_dot[i])
     return out
 
 
@@ -238,9 +257,9 @@ def joint_rate_matrix(vehicle: Vehicle, beta) -> np.ndarray:
     n = vehicle.n_pods
     a = constraint_matrix(vehicle, beta)
     pp, _ = pack_vehicle(vehicle)
-    t = np.zeros((3 + 2 * n, 3))
-    t[0:3] = np.eye(3)
+    t = np.zeros((u_size(n), 3))
+    t[U_TWIST] = np.eye(3)
     # lateral rows: d beta_dot = -(lateral row . zeta_dot); rolling rows: r phi_dot = rolling .
-    t[3:3 + n] = -a[n:, 0:3] / pp[:, P_D, None]
-    t[3 + n:] = a[:n, 0:3] / pp[:, P_R, None]
+    t[u_beta_dot(n)] = -a[n:, U_TWIST] / pp[:, P_D, None]
+    t[u_phi_dot(n)] = a[:n, U_TWIST] / pp[:, P_R, None]
     return t

@@ -16,7 +16,7 @@ import numpy as np
 from ._jit import ijit, jit
 from ._linalg import solve3
 from ._pack import P_ALPHA, P_D, P_INVD, P_INVR, P_R, P_SX, P_SY, pack_vehicle
-from .geometry import check_array, heading, joint_rates, omega_coefficients
+from .geometry import check_array, heading, joint_rates, omega_coefficients, row_residuals
 from .vehicle import Vehicle
 
 
@@ -66,9 +66,8 @@ def _fk_kernel(pp, beta, beta_dot, phi_dot, twist, residual):
         res = 0.0
         for i in range(n):
             hx, hy = heading(pp[i, P_ALPHA], beta[b, i])
-            rw, lw = omega_coefficients(pp[i, P_SX], pp[i, P_SY], pp[i, P_D], hx, hy)
-            er = hx * z0 + hy * z1 + rw * z2 - pp[i, P_R] * phi_dot[b, i]
-            el = -hy * z0 + hx * z1 + lw * z2 + pp[i, P_D] * beta_dot[b, i]
+            er, el = row_residuals(pp[i, P_SX], pp[i, P_SY], pp[i, P_D], pp[i, P_R], hx, hy,
+                                   z0, z1, z2, beta_dot[b, i], phi_dot[b, i])
             res = max(res, abs(er), abs(el))
         residual[b] = res
 

@@ -14,176 +14,33 @@ Joint rates are recomputed from the twist through the constraints (u = T zeta_do
 constraint residual stays at round-off (~1e-16 m/s) without Baumgarte stabilisation, and with
 no torque and no resistance the kinetic energy is conserved to RK4 accuracy.
 
-:func:`simulate` runs a whole manoeuvre offline and returns named time series.
+Named outputs are :mod:`.outputs`; :func:`~omni_vehicle.model.offline.simulate` runs a whole
+manoeuvre offline with a :class:`Simulator`.
 """
 
 from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
 
 import numpy as np
 
+from . import _layout as lay
 from . import _stepper as stp
 from ._pack import pack_vehicle
-from .dynamics import kinetic_energy
+from .angles import wrap_angle
+from .dynamics_dense import kinetic_energy
 from .geometry import check_array
-from .kinematics import inverse_kinematics
 from .motors import ControllerConfig
-from .state import SimState, x_beta, x_phi, x_size, x_twist
+from .outputs import CONTACT_MODELS, OUTPUT_FIELDS, EnergyAudit, SimResult, StepOutput
+from .state import X_POSE, SimState, x_beta, x_phi, x_size, x_twist
 from .surface import Surface
 from .vehicle import Vehicle
 
-OUTPUT_FIELDS: tuple[str, ...] = stp.OUT_FIELDS
 
-#: Contact models: ``friction`` (default: each pod sticks inside its Coulomb disc and slides
-#: outside it) and ``no_slip`` (the paper's idealisation: the constraints always hold).
-CONTACT_MODELS: tuple[str, ...] = ("friction", "no_slip")
-
-
-class StepOutput:
-    """Named outputs of the last step (a private copy; later steps do not change it).
-
-    Arrays have shape (N,) for :class:`Simulator` and (B, N) for :class:`BatchSimulator`.
-
-    Attributes
-    ----------
-    t_s : float
-        Time the outputs describe: the start of the last step (``state.t_s - dt_s`` after a
-        step), s. Every field is one consistent sample there: the state at t_s, the motor
-        torques then held over the step, the wheel loads, tire resistances and ground forces.
-    lambda_roll_N, lambda_lat_N : ndarray
-        Ground force on each wheel along +h_i / +n_i (Lagrange multipliers), N.
-    normal_load_N : ndarray
-        Wheel load F_z (Eq. 21), N.
-    ground_force_N : ndarray
-        sqrt(lambda_roll^2 + lambda_lat^2), N.
-    friction_limit_N : ndarray
-        mu max(F_z, 0), N.
-    traction_utilization : ndarray
-        ground_force / friction_limit; > 1 means the wheel would slide; ``inf`` for a lifted
-        wheel (F_z <= 0) that still carries a ground force, 0 if it carries none.
-    rolling_resistance_Nm, turning_resistance_Nm : ndarray
-        Signed tire resistances (oppose phi_dot and theta_dot + beta_dot_i), N m.
-    tau_steer_Nm, tau_wheel_Nm : ndarray
-        Motor torques applied (held) over the step, N m.
-    power_steer_W, power_wheel_W : ndarray
-        Mechanical motor power tau * rate at the output time, W.
-    sliding : ndarray of bool
-        True for a pod that slides over the step (``friction`` contact model).
-    slip_velocity_x_mps, slip_velocity_y_mps : ndarray
-        Slip velocity of a sliding pod's contact point in body axes, m/s (0 while it sticks);
-        ``slip_velocity_mps`` stacks them, shape (N, 2).
-    friction_power_W : ndarray
-        Power dissipated by the sliding friction of each pod, W (>= 0).
-    slip_speed_mps : ndarray
-        Speed of a sliding pod's contact point over the ground, m/s (0 while it sticks).
-    constraint_residual_mps : float or ndarray (B,)
-        max |A(beta) u| over the no-slip rows of the sticking pods, m/s.
-
-    Notes
-    -----
-    Within a step the wheel loads (Eq. 21) and the load-dependent tire terms are held at their
-    value at the step's start, like the motor torques; the rate-dependent parts (smooth signs,
-    the shear/friction switch) are evaluated at every RK4 stage.
-    """
-
-    __slots__ = ("t_s", "_buf")
-
-    def __init__(self, t_s: float, buf: np.ndarray):
-        self.t_s = t_s
-        self._buf = buf.copy()
-
-    @property
-    def sliding(self):
-        """True where the pod slides, shape (N,) (or (B, N)), bool."""
-        return self._buf[..., _K_SLIDING, :] != 0.0
-
-    @property
-    def slip_velocity_mps(self):
-        """Slip velocity of each contact point in body axes, m/s, shape (N, 2) (or (B, N, 2))."""
-        return np.stack([self._buf[..., _K_SLIP_X, :], self._buf[..., _K_SLIP_Y, :]], axis=-1)
-
-    @property
-    def constraint_residual_mps(self):
-        """max |A(beta) u| over the 2N rows, m/s: float (or (B,) array for a batch)."""
-        r = self._buf[..., stp.O_RESID, 0]
-        return float(r) if r.ndim == 0 else r.copy()
-
-    def table(self, names: tuple[str, ...]) -> np.ndarray:
-        """Fields ``names`` side by side: shape (N, F) (or (B, N, F)), a new array.
-
-        One indexing operation where stacking F properties would cost F + 1 (the plant's
-        ``traction`` rows, every control period).
-        """
-        index = _FIELD_INDEX.get(names)
-        if index is None:
-            index = _FIELD_INDEX[names] = np.array([OUTPUT_FIELDS.index(f) for f in names])
-        return np.swapaxes(self._buf[..., index, :], -1, -2).copy()
-
-    def as_dict(self) -> dict:
-        """All fields as a dict (arrays are views of this output's private buffer)."""
-        d = {"t_s": self.t_s}
-        for name in OUTPUT_FIELDS:
-            d[name] = getattr(self, name)
-        d["constraint_residual_mps"] = self.constraint_residual_mps
-        return d
-
-    def __repr__(self) -> str:
-        return f"StepOutput(t_s={self.t_s!r}, ...)"
-
-
-_FIELD_INDEX: dict[tuple[str, ...], np.ndarray] = {}
-
-
-def _field_property(k: int, name: str) -> property:
-    return property(lambda self: self._buf[..., k, :], doc=f"{name} (see class docstring)")
-
-
-_K_SLIDING = OUTPUT_FIELDS.index("sliding")
-_K_SLIP_X = OUTPUT_FIELDS.index("slip_velocity_x_mps")
-_K_SLIP_Y = OUTPUT_FIELDS.index("slip_velocity_y_mps")
-for _k, _name in enumerate(OUTPUT_FIELDS):
-    if _name != "sliding":
-        setattr(StepOutput, _name, _field_property(_k, _name))
-
-
-@dataclass(frozen=True)
-class EnergyAudit:
-    """Energy integrals since the last reset, integrated with the state (RK4 weights).
-
-    The balance ``motor_work_J + external_work_J - tire_loss_J - friction_loss_J.sum() =
-    kinetic_J - kinetic_J at reset`` holds to the integrator's accuracy.
-
-    Attributes
-    ----------
-    motor_work_J : float
-        Work of all motors, sum tau * joint rate, J.
-    external_work_J : float
-        Work of the external wrench, J.
-    tire_loss_J : float
-        Energy dissipated by rolling and turning resistance (>= 0), J.
-    friction_loss_J : ndarray, shape (N,)
-        Energy dissipated by sliding friction at each pod (>= 0), J: the Coulomb force against
-        the slip velocity plus the impulses that stop a sliding pod.
-    slip_distance_m : ndarray, shape (N,)
-        Distance each contact point has slid, m.
-    kinetic_J : float
-        Kinetic energy now, u^T M(beta) u / 2, J.
-    """
-
-    motor_work_J: float
-    external_work_J: float
-    tire_loss_J: float
-    friction_loss_J: np.ndarray
-    slip_distance_m: np.ndarray
-    kinetic_J: float
-
-
-def _check_dt(dt_s) -> float:
+def check_dt(dt_s) -> float:
+    """``dt_s`` as a float step in (0, 0.1] s; ValueError naming it otherwise."""
     if isinstance(dt_s, bool) or not isinstance(dt_s, (int, float, np.floating)):
         raise ValueError(f"dt_s must be a float in seconds, got {dt_s!r}")
     dt = float(dt_s)
@@ -213,34 +70,34 @@ class _Base:
             raise ValueError(f"controller must be a ControllerConfig, got {controller!r}")
         self.vehicle = vehicle
         self.controller = controller
-        self.dt_s = _check_dt(dt_s)
+        self.dt_s = check_dt(dt_s)
         self._lead = lead
         n = self.n = vehicle.n_pods
         self._pp, vp = pack_vehicle(vehicle)
-        self._vp = stp.with_surface(vp, self.surface)  # the floor travels at the end of vp
+        self._vp = lay.with_surface(vp, self.surface)  # the floor travels at the end of vp
         batch = bool(lead)
         pose = check_array("initial_pose", initial_pose, (3,), batch=batch)
         beta = np.zeros(n) if initial_beta is None else check_array(
             "initial_beta", initial_beta, (n,), batch=batch)
         twist = check_array("initial_twist_body", initial_twist_body, (3,), batch=batch)
         self._x0 = np.zeros(lead + (x_size(n),))
-        self._x0[..., 0:3] = pose
-        self._x0[..., x_beta(n)] = np.angle(np.exp(1j * beta))
+        self._x0[..., X_POSE] = pose
+        self._x0[..., x_beta(n)] = wrap_angle(beta)
         self._x0[..., x_twist(n)] = twist
-        c = np.zeros(lead + (stp.ctrl_size(n),))
-        c[..., stp.C_RESIST] = 1.0 if tire_resistance else 0.0
-        c[..., stp.C_KP_S] = controller.steer_kp_Nms_per_rad
-        c[..., stp.C_KI_S] = controller.steer_ki_Nm_per_rad
-        c[..., stp.C_KP_W] = controller.wheel_kp_Nms_per_rad
-        c[..., stp.C_KI_W] = controller.wheel_ki_Nm_per_rad
-        c[..., stp.C_KAW] = controller.anti_windup_per_s
-        c[..., stp.C_KPOS] = controller.steer_position_gain_per_s
-        c[..., stp.C_LIMIT_TQ] = 1.0 if controller.limit_torque_mode else 0.0
-        c[..., stp.C_PROJ] = 1.0 if controller.project_integrators else 0.0
-        c[..., stp.C_CONTACT] = 1.0 if contact_model == "friction" else 0.0
+        c = np.zeros(lead + (lay.ctrl_size(n),))
+        c[..., lay.C_RESIST] = 1.0 if tire_resistance else 0.0
+        c[..., lay.C_KP_S] = controller.steer_kp_Nms_per_rad
+        c[..., lay.C_KI_S] = controller.steer_ki_Nm_per_rad
+        c[..., lay.C_KP_W] = controller.wheel_kp_Nms_per_rad
+        c[..., lay.C_KI_W] = controller.wheel_ki_Nm_per_rad
+        c[..., lay.C_KAW] = controller.anti_windup_per_s
+        c[..., lay.C_KPOS] = controller.steer_position_gain_per_s
+        c[..., lay.C_LIMIT_TQ] = 1.0 if controller.limit_torque_mode else 0.0
+        c[..., lay.C_PROJ] = 1.0 if controller.project_integrators else 0.0
+        c[..., lay.C_CONTACT] = 1.0 if contact_model == "friction" else 0.0
         self._c0 = c
         (o_x, o_ctrl, o_u, o_out, persistent, _, _, _, o_fs, _, _,
-         scratch) = stp.buffer_layout(n)
+         scratch) = lay.buffer_layout(n)
         # One flat buffer per vehicle (state, commands, outputs; a single vehicle also keeps
         # its scratch there): one array argument per compiled call, no allocation per step.
         total = persistent if lead else persistent + scratch
@@ -248,7 +105,7 @@ class _Base:
         self._x = self._buf[..., o_x:o_ctrl]
         self._c = self._buf[..., o_ctrl:o_u]
         self._u = self._buf[..., o_u:o_out]
-        self._out2d = self._buf[..., o_out:o_fs].reshape(lead + (stp.NOUT, n))
+        self._out2d = self._buf[..., o_out:o_fs].reshape(lead + (lay.NOUT, n))
         self._fs = self._buf[..., o_fs:persistent]
         self._o_u, self._o_out = o_u, o_out
         self.reset()
@@ -261,7 +118,7 @@ class _Base:
         return arr
 
     def _block(self, k: int) -> slice:
-        return slice(stp.C_HEAD + k * self.n, stp.C_HEAD + (k + 1) * self.n)
+        return slice(lay.C_HEAD + k * self.n, lay.C_HEAD + (k + 1) * self.n)
 
     # -- public -------------------------------------------------------------------------------
     def reset(self) -> None:
@@ -275,7 +132,7 @@ class _Base:
     @property
     def mode(self) -> str:
         """``"velocity"`` (PI loops on the setpoints) or ``"torque"`` (commanded torques)."""
-        return "torque" if self._c.reshape(-1, self._c.shape[-1])[0, stp.C_MODE] else "velocity"
+        return "torque" if self._c.reshape(-1, self._c.shape[-1])[0, lay.C_MODE] else "velocity"
 
     @property
     def t_s(self) -> float:
@@ -287,7 +144,7 @@ class _Base:
         """A copy of the current state."""
         n = self.n
         xu = self._buf[..., :self._o_out].copy()  # x | ctrl | u, one copy
-        return SimState(self._steps * self.dt_s, xu[..., 0:3], xu[..., x_beta(n)],
+        return SimState(self._steps * self.dt_s, xu[..., X_POSE], xu[..., x_beta(n)],
                         xu[..., x_phi(n)], xu[..., self._o_u:])
 
     @property
@@ -296,11 +153,11 @@ class _Base:
         if self._lead:
             raise ValueError("energy is available for a single Simulator, not a batch")
         n = self.n
-        _, o_e, *_ = stp.fs_layout(n)
+        _, o_e, *_ = lay.fs_layout(n)
         e = self._fs[o_e:o_e + 3 + 2 * n].copy()
         st = self.state
-        return EnergyAudit(float(e[stp.E_MOTOR]), float(e[stp.E_EXT]), float(e[stp.E_TIRE]),
-                           e[stp.E_FRIC:stp.E_FRIC + n], e[stp.E_FRIC + n:stp.E_FRIC + 2 * n],
+        return EnergyAudit(float(e[lay.E_MOTOR]), float(e[lay.E_EXT]), float(e[lay.E_TIRE]),
+                           e[lay.E_FRIC:lay.E_FRIC + n], e[lay.E_FRIC + n:lay.E_FRIC + 2 * n],
                            kinetic_energy(self.vehicle, st.beta, st.u))
 
     def set_setpoints(self, beta_dot_sp, phi_dot_sp, beta_sp=None) -> None:
@@ -317,19 +174,19 @@ class _Base:
         bd = self._arg("beta_dot_sp", beta_dot_sp, (self.n,))
         pd = self._arg("phi_dot_sp", phi_dot_sp, (self.n,))
         bsp = None if beta_sp is None else self._arg("beta_sp", beta_sp, (self.n,))
-        self._c[..., self._block(stp.B_SP_BD)] = bd
-        self._c[..., self._block(stp.B_SP_PD)] = pd
+        self._c[..., self._block(lay.B_SP_BD)] = bd
+        self._c[..., self._block(lay.B_SP_PD)] = pd
         if bsp is None:
-            self._c[..., stp.C_HAS_BSP] = 0.0
+            self._c[..., lay.C_HAS_BSP] = 0.0
         else:
-            self._c[..., self._block(stp.B_SP_B)] = bsp
-            self._c[..., stp.C_HAS_BSP] = 1.0
-        if self._c[..., stp.C_MODE].any():
+            self._c[..., self._block(lay.B_SP_B)] = bsp
+            self._c[..., lay.C_HAS_BSP] = 1.0
+        if self._c[..., lay.C_MODE].any():
             # Entering velocity mode: start the integrators from zero (bumpless enough for a
             # mode switch at rest; a running switch sees one PI transient).
-            self._c[..., self._block(stp.B_INT_S)] = 0.0
-            self._c[..., self._block(stp.B_INT_W)] = 0.0
-        self._c[..., stp.C_MODE] = 0.0
+            self._c[..., self._block(lay.B_INT_S)] = 0.0
+            self._c[..., self._block(lay.B_INT_W)] = 0.0
+        self._c[..., lay.C_MODE] = 0.0
 
     def set_torques(self, tau_steer, tau_wheel) -> None:
         """Torque mode: hold these motor torques (N m, shape (N,) or (B, N)); no PI loops.
@@ -338,9 +195,9 @@ class _Base:
         """
         ts = self._arg("tau_steer", tau_steer, (self.n,))
         tw = self._arg("tau_wheel", tau_wheel, (self.n,))
-        self._c[..., self._block(stp.B_CMD_TS)] = ts
-        self._c[..., self._block(stp.B_CMD_TW)] = tw
-        self._c[..., stp.C_MODE] = 1.0
+        self._c[..., self._block(lay.B_CMD_TS)] = ts
+        self._c[..., self._block(lay.B_CMD_TW)] = tw
+        self._c[..., lay.C_MODE] = 1.0
 
     def set_wrench(self, wrench, frame: str = "body") -> None:
         """External (F_x, F_y, M_z) at O (N, N, N m), held until changed.
@@ -354,8 +211,8 @@ class _Base:
         if frame not in ("body", "world"):
             raise ValueError(f"frame must be 'body' or 'world', got {frame!r}")
         w = self._arg("wrench", wrench, (3,))
-        self._c[..., stp.C_FX:stp.C_MZ + 1] = w
-        self._c[..., stp.C_WFRAME] = 1.0 if frame == "world" else 0.0
+        self._c[..., lay.C_FX:lay.C_MZ + 1] = w
+        self._c[..., lay.C_WFRAME] = 1.0 if frame == "world" else 0.0
 
     def _check_n(self, n) -> int:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
@@ -364,7 +221,7 @@ class _Base:
 
     @staticmethod
     def _raise_status(status: int) -> None:
-        if status == stp.STATUS_SINGULAR:
+        if status == lay.STATUS_SINGULAR:
             raise FloatingPointError("singular reduced mass matrix (invalid vehicle?)")
         raise FloatingPointError(
             "simulation state became non-finite (diverged): reduce dt_s or check the inputs"
@@ -492,7 +349,7 @@ class BatchSimulator(_Base):
         self._chunks = [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
         self._pool = None
         n = vehicle.n_pods
-        self._scratch = np.zeros((self.threads, stp.buffer_layout(n)[-1]))
+        self._scratch = np.zeros((self.threads, lay.buffer_layout(n)[-1]))
         super().__init__(vehicle, dt_s, controller, (self.batch,), initial_pose, initial_beta,
                          initial_twist_body, tire_resistance, contact_model, surface)
 
@@ -544,97 +401,5 @@ class BatchSimulator(_Base):
         return StepOutput((self._steps - 1) * self.dt_s, self._out2d)
 
 
-# ---------------------------------------------------------------------------------------------
-# Offline manoeuvres
-# ---------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class SimResult:
-    """Named time series of :func:`simulate`: K samples at step starts t = 0, k dt, ...
-
-    Each sample is consistent: the state at t_s, the command and the torques applied from t_s,
-    and the outputs at t_s.
-
-    Attributes
-    ----------
-    t_s : ndarray, shape (K,)
-    pose_world : ndarray, shape (K, 3)
-    beta, phi : ndarray, shape (K, N)
-    u : ndarray, shape (K, 3 + 2N)
-    twist_cmd : ndarray, shape (K, 3)
-        The commanded body twist (NaN where setpoints were given directly).
-    outputs : dict[str, ndarray]
-        Every :class:`StepOutput` field, shape (K, N) (``constraint_residual_mps``: (K,)).
-    """
-
-    t_s: np.ndarray
-    pose_world: np.ndarray
-    beta: np.ndarray
-    phi: np.ndarray
-    u: np.ndarray
-    twist_cmd: np.ndarray
-    outputs: dict
-
-
-def simulate(vehicle: Vehicle, *, twist_fn: Callable[[float], object] | None = None,
-             setpoint_fn: Callable[[float, SimState], tuple] | None = None,
-             duration_s: float, dt_s: float = 0.001, controller: ControllerConfig | None = None,
-             record_every: int = 1, **sim_kwargs) -> SimResult:
-    """Run a manoeuvre offline and return named time series.
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-    twist_fn : callable ``t_s -> (v_x, v_y, omega)``, optional
-        Commanded body twist; each step the joint setpoints are its inverse kinematics at the
-        current steering angles (what the kinematics node does).
-    setpoint_fn : callable ``(t_s, SimState) -> (beta_dot_sp, phi_dot_sp)``, optional
-        Direct joint setpoints instead of ``twist_fn`` (exactly one of the two).
-    duration_s : float
-        Simulated time, s.
-    dt_s : float
-        Step, s.
-    controller : ControllerConfig, optional
-    record_every : int
-        Record every k-th step (setpoints are still updated every step). Samples are taken at
-        step starts, so the last one is at ``duration_s - dt_s`` (or earlier).
-    **sim_kwargs
-        Passed to :class:`Simulator` (``initial_pose``, ``initial_beta``, ...).
-    """
-    if (twist_fn is None) == (setpoint_fn is None):
-        raise ValueError("give exactly one of twist_fn or setpoint_fn")
-    dt = _check_dt(dt_s)
-    if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s)
-            and duration_s > 0):
-        raise ValueError(f"duration_s must be a positive number of seconds, got {duration_s!r}")
-    if not isinstance(record_every, int) or record_every < 1:
-        raise ValueError(f"record_every must be an int >= 1, got {record_every!r}")
-    sim = Simulator(vehicle, dt, controller, **sim_kwargs)
-    nsteps = max(1, int(round(duration_s / dt)))
-    rows = []
-    st = sim.state
-    cmd = np.full(3, np.nan)
-    for k in range(nsteps):
-        t = k * dt
-        if twist_fn is not None:
-            cmd = check_array("twist_fn(t)", twist_fn(t), (3,), batch=False)
-            bd, pd = inverse_kinematics(vehicle, cmd, st.beta)
-        else:
-            bd, pd = setpoint_fn(t, st)
-        sim.set_setpoints(bd, pd)
-        out = sim.step()  # describes time t: state st, torques held over [t, t + dt)
-        if k % record_every == 0:
-            rows.append((st, cmd, out))
-        st = sim.state
-    outputs = {name: np.array([o.as_dict()[name] for _, _, o in rows])
-               for name in (*OUTPUT_FIELDS, "constraint_residual_mps")}
-    return SimResult(
-        t_s=np.array([s.t_s for s, _, _ in rows]),
-        pose_world=np.array([s.pose_world for s, _, _ in rows]),
-        beta=np.array([s.beta for s, _, _ in rows]),
-        phi=np.array([s.phi for s, _, _ in rows]),
-        u=np.array([s.u for s, _, _ in rows]),
-        twist_cmd=np.array([c for _, c, _ in rows]),
-        outputs=outputs,
-    )
+__all__ = ["CONTACT_MODELS", "OUTPUT_FIELDS", "BatchSimulator", "EnergyAudit", "SimResult",
+           "Simulator", "StepOutput", "check_dt"]

@@ -15,7 +15,8 @@ from omni_vehicle.model import (
     solve_dynamics,
     solve_dynamics_dense,
 )
-from omni_vehicle.model.dynamics import reduced_dynamics, saddle_point_system
+from omni_vehicle.model.dynamics import reduced_dynamics
+from omni_vehicle.model.dynamics_dense import saddle_point_system
 
 
 def random_inputs(vehicle, rng):
