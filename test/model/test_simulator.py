@@ -18,6 +18,7 @@ from omni_vehicle.model import (
     solve_dynamics,
     tire_resistance,
     wheel_loads,
+    wrap_angle,
 )
 
 
@@ -208,7 +209,7 @@ def test_reset_and_determinism():
     x_end = sims[0].state
     sims[0].reset()
     assert sims[0].state.t_s == 0.0 and sims[0].mode == "velocity"
-    np.testing.assert_array_equal(sims[0].state.beta, np.angle(np.exp(1j * aligned_beta(v, 0.3))))
+    np.testing.assert_array_equal(sims[0].state.beta, wrap_angle(aligned_beta(v, 0.3)))
     sims[0].set_setpoints(np.full(4, 0.2), np.full(4, 1.0))
     sims[0].step(300)
     np.testing.assert_array_equal(sims[0].state.u, x_end.u)
@@ -314,7 +315,7 @@ def test_steering_angle_setpoints_pull_beta_to_target():
     sim.set_setpoints(np.zeros(4), np.zeros(4), beta_sp=target)
     for _ in range(40):
         sim.step(100)
-    err = np.angle(np.exp(1j * (sim.state.beta - target)))
+    err = wrap_angle(sim.state.beta - target)
     # From 0.5 rad to within 0.05 rad in 4 s (the body shifts a few cm to let the pods turn).
     assert np.max(np.abs(err)) < 0.05
 
