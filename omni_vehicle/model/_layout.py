@@ -11,7 +11,7 @@ import numpy as np
 
 from ._jit import ijit
 from ._pack import NPW
-from .contact import NGS
+from .disc import NGS
 
 # -- controller / command array (1D) ---------------------------------------------------------
 C_MODE = 0  # 0 velocity (PI loops), 1 torque

@@ -67,7 +67,8 @@ from ._stage import (
     _wrench_body,
     _write_outputs,
 )
-from .contact import SLIP_TINY_MPS, disc_solve, mixed_core, slip_rows
+from .contact import SLIP_TINY_MPS, mixed_core, slip_rows
+from .disc import disc_solve
 from .geometry import heading, joint_rates
 from .motors import limit_torque
 

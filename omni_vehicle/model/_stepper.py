@@ -63,7 +63,8 @@ from ._stage import (
     _write_outputs,
 )
 from .angles import wrap
-from .contact import NGS, mixed_core, slip_rows
+from .contact import mixed_core, slip_rows
+from .disc import NGS
 
 
 @jit
