@@ -25,12 +25,13 @@ import sys
 import threading
 import time
 
-from omni_vehicle.benchmarks.plant import REPO, _cpu_seconds, _ros_env, host_speed_model_step_us
+from omni_vehicle.benchmarks.plant import host_speed_model_step_us
+from omni_vehicle.benchmarks.process import REPO, cpu_seconds, use_ros_env
 
 BRIDGE_CPU_TARGET_PCT = 10.0
 
 
-def _thread_cpu_seconds(pid: int) -> dict[str, float]:
+def _threadcpu_seconds(pid: int) -> dict[str, float]:
     """User + system CPU time of each thread of a process by thread name (digits dropped), s."""
     from pathlib import Path
 
@@ -107,8 +108,7 @@ def bench_results(window_s: float = 10.0, warmup_s: float = 4.0) -> dict:
 
     from omni_vehicle.interfaces import VEHICLE_STATUS_NAME
 
-    env = _ros_env()
-    os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
+    env = use_ros_env()  # this process and the plant and bridge it starts: loopback, own domain
     ns = f"/bench_fox_{os.getpid()}"
     cli = [sys.executable, "-m", "omni_vehicle.cli"]
 
@@ -150,17 +150,17 @@ def bench_results(window_s: float = 10.0, warmup_s: float = 4.0) -> dict:
 
     def window(label: str, extra_pid: int | None = None) -> None:
         o0 = overruns["value"]
-        t0, c0 = time.monotonic(), _cpu_seconds(plant.pid)
-        e0 = _cpu_seconds(extra_pid) if extra_pid else 0.0
-        th0 = _thread_cpu_seconds(extra_pid) if extra_pid else {}
+        t0, c0 = time.monotonic(), cpu_seconds(plant.pid)
+        e0 = cpu_seconds(extra_pid) if extra_pid else 0.0
+        th0 = _threadcpu_seconds(extra_pid) if extra_pid else {}
         spin(window_s)
-        t1, c1 = time.monotonic(), _cpu_seconds(plant.pid)
+        t1, c1 = time.monotonic(), cpu_seconds(plant.pid)
         results[f"{label}_plant_overruns"] = (overruns["value"] or 0) - (o0 or 0)
         results[f"{label}_plant_cpu_pct"] = round(100.0 * (c1 - c0) / (t1 - t0), 2)
         if extra_pid:
             results[f"{label}_bridge_cpu_pct"] = round(
-                100.0 * (_cpu_seconds(extra_pid) - e0) / (t1 - t0), 2)
-            th1 = _thread_cpu_seconds(extra_pid)
+                100.0 * (cpu_seconds(extra_pid) - e0) / (t1 - t0), 2)
+            th1 = _threadcpu_seconds(extra_pid)
             results[f"{label}_bridge_threads_cpu_pct"] = {
                 name: round(100.0 * (sec - th0.get(name, 0.0)) / (t1 - t0), 1)
                 for name, sec in sorted(th1.items()) if sec > th0.get(name, 0.0)}

@@ -32,8 +32,6 @@ CPU_TARGET_PCT = 25.0
 RTF_TARGET = 20.0
 
 # The names benchmarks/foxglove.py imports from here (it should import them from .process).
-_cpu_seconds = cpu_seconds
-_ros_env = ros_env
 
 
 # --------------------------------------------------------------------------------------------

@@ -220,7 +220,7 @@ def run_load(out_dir: Path, duration_s: float = 10.0, n_floods: int = 3,
 
     from omni_vehicle.bag import BagReader
     from omni_vehicle.interfaces import VEHICLE_STATUS_NAME
-    from omni_vehicle.ros.conversions import status_values
+    from omni_vehicle.ros.diagnostics import status_values
 
     env = use_ros_env()
     out_dir = Path(out_dir)

@@ -4,7 +4,7 @@ The raw subscriptions of ``odom``, ``joint_states`` and ``traction`` arrive at t
 100 Hz; ``/tf`` is drawn at ``tf_rate_hz`` and ``/scene`` at ``scene_rate_hz``. A message is
 therefore only kept as bytes when it arrives (:meth:`LatestMessages.keep`, one dict store) and
 decoded when something is drawn from it, at most once per message: the pose straight from the
-CDR bytes (:func:`omni_vehicle.ros.conversions.odometry_pose_from_cdr`), the joint angles too
+CDR bytes (:func:`omni_vehicle.ros._cdr.odometry_pose_from_cdr`), the joint angles too
 (:func:`omni_vehicle.ros._cdr.joint_positions_from_cdr`), the traction table through rclpy's
 deserializer (10 Hz). A message that does not decode leaves the previous value in place and is
 reported to ``on_error`` (the bridge logs it with a throttle).

@@ -3,7 +3,7 @@
 With ``allow_teleop:=true`` the bridge accepts exactly one kind of client channel, topic
 ``cmd_vel`` with schema ``geometry_msgs/msg/Twist`` (CDR or JSON), as Foxglove's Teleop panel
 sends it. A message on it is forwarded only if it decodes (non-finite components are refused by
-the kinematics node's own parser, :func:`omni_vehicle.ros.conversions.twist_from_cdr`), if its
+the kinematics node's own parser, :func:`omni_vehicle.ros._cdr.twist_from_cdr`), if its
 steady-state wheel speeds stay within the wheel motors' limits (the vehicle file's, the limit
 the kinematics node enforces by default), and if it comes no sooner than ``1 / max_rate_hz``
 after the last forwarded one (a stuck key cannot flood the controller). Every refusal is

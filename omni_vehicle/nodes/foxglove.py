@@ -20,7 +20,7 @@ parameters, unless ``allow_teleop:=true``: then the server advertises ``clientPu
 accepts exactly one kind of client channel, topic ``cmd_vel`` with schema
 ``geometry_msgs/msg/Twist`` (CDR or JSON), as Foxglove's Teleop panel sends it. Commands are
 rate-limited to ``teleop_max_rate_hz``; non-finite commands are rejected by the kinematics
-node's own parser (:func:`omni_vehicle.ros.conversions.twist_from_cdr`), and so are commands
+node's own parser (:func:`omni_vehicle.ros._cdr.twist_from_cdr`), and so are commands
 whose steady-state wheel speed exceeds a wheel motor's limit (the vehicle file's, the limit the
 kinematics node enforces by default). Every refusal is counted by reason
 (:attr:`FoxgloveBridge.rejected`) and logged with a throttle; a bad frame never stops the

@@ -64,7 +64,6 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -72,6 +71,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from omni_vehicle.model import wrap_angle
 from omni_vehicle.nodes.plant_config import (
     MotorOverrides,
     PlantConfig,
@@ -436,8 +436,7 @@ class PlantNode(Node):
         loop = self._loop
         stamp_ns = loop.t_ns if self._config.publish_clock else self.get_clock().now().nanoseconds
         stamp = ns_to_stamp(stamp_ns)
-        beta = np.angle(np.exp(1j * state.beta))  # (-pi, pi]; exact for wrapped input
-        beta = np.where(beta == -np.pi, np.pi, beta)
+        beta = wrap_angle(state.beta)  # (-pi, pi]: the model's one wrap (unchanged if inside)
         self._published_beta = beta
         self._outputs.publish(stamp_ns, beta, state, loop.out)
         self._viz.update(loop.t_ns, stamp, state, loop.out)

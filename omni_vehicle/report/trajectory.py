@@ -15,11 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def wrap_angle(angle: np.ndarray) -> np.ndarray:
-    """Angles wrapped to (-pi, pi], same shape."""
-    a = np.mod(np.asarray(angle, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
-    return np.where(a == -np.pi, np.pi, a)
+from omni_vehicle.model.angles import wrap_angle  # the model's one wrap, (-pi, pi]
 
 
 def _increment(twist_body: np.ndarray, dt: np.ndarray, theta: np.ndarray) -> np.ndarray:

@@ -10,11 +10,10 @@ axes, m/s and rad/s; poses are ``(X, Y, theta)`` in the odom (world) frame; per-
 shape ``(N,)``, steering joint ``pod<i>_steer`` and wheel joint ``pod<i>_wheel`` at index
 ``i - 1``.
 
-Two neighbours hold what used to live here as well: the hand-written CDR wire format (raw
-readers of serialized bytes and :class:`~omni_vehicle.ros._cdr.CdrTemplate`) in the private
-:mod:`omni_vehicle.ros._cdr`, which builds on this module, and the ``diagnostic_msgs``
-builders in :mod:`omni_vehicle.ros.diagnostics`. Their names stay importable from here for
-now (see the end of the module).
+Two neighbours: the hand-written CDR wire format (raw readers of serialized bytes and
+:class:`~omni_vehicle.ros._cdr.CdrTemplate`, tested against the rmw's golden bytes) is the
+private :mod:`omni_vehicle.ros._cdr`, which builds on this module; the ``diagnostic_msgs``
+builders are :mod:`omni_vehicle.ros.diagnostics`.
 """
 
 from __future__ import annotations
@@ -393,51 +392,3 @@ def traction_from_msg(msg: Float64MultiArray) -> np.ndarray:
         raise MessageError(f"traction data has {len(msg.data)} values for {n} x {f} layout")
     data = np.asarray(msg.data, dtype=np.float64)[msg.layout.data_offset :]
     return data.reshape(n, f)
-
-
-# --------------------------------------------------------------------------------------------
-# moved; importers will switch
-# --------------------------------------------------------------------------------------------
-# These names lived here before the split of issue #13 and are still imported from here by
-# nodes, benchmarks and tests. They are re-exported until each importer imports them from the
-# new module; then this block goes. The diagnostic builders come from a module that does not
-# import this one, so they are plain imports. The CDR module imports this one (for
-# MessageError, the finiteness check and the message fallbacks), so its names are resolved on
-# first access (PEP 562) instead of at import, which would be a circular import.
-from omni_vehicle.ros.diagnostics import (  # noqa: E402, F401 - moved; importers will switch
-    ERROR,
-    LEVEL_NAMES,
-    OK,
-    STALE,
-    WARN,
-    _format_value,
-    diagnostic_array,
-    diagnostic_status,
-    status_level,
-    status_values,
-)
-
-_MOVED_TO_CDR = frozenset({  # moved to omni_vehicle.ros._cdr; importers will switch
-    "CdrTemplate",
-    "clock_ns_from_cdr",
-    "joint_state_template",
-    "odometry_pose_from_cdr",
-    "odometry_template",
-    "twist_from_cdr",
-    "_CDR_LE",
-    "_POSE7",
-    "_STAMP_SENTINEL",
-    "_TIME",
-    "_TWIST6",
-    "_UINT32",
-    "_sentinels",
-})
-
-
-def __getattr__(name: str):
-    """The names moved to :mod:`omni_vehicle.ros._cdr`, imported on first use."""
-    if name in _MOVED_TO_CDR:
-        from omni_vehicle.ros import _cdr
-
-        return getattr(_cdr, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

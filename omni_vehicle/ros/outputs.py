@@ -1,7 +1,7 @@
 """Node outputs with one publish call, whether a CDR template or a message object is behind it.
 
 The plant and kinematics nodes publish their per-period messages as bytes filled into a
-:class:`~omni_vehicle.ros.conversions.CdrTemplate` (the rmw's own serialization; the Python
+:class:`~omni_vehicle.ros._cdr.CdrTemplate` (the rmw's own serialization; the Python
 message objects would cost more than the rest of a period). Where a template cannot be built
 (``ValueError`` from its round-trip check) they publish message objects instead. An
 :class:`Output` hides that choice: the node calls ``publish(stamp_ns, values...)`` and nothing
@@ -94,7 +94,7 @@ def joint_state_output(publisher, layout: JointLayout, fields: Sequence[str],
     """A JointState output: ``publish(stamp_ns, (steer, wheel), ...)``, one pair per field.
 
     ``fields`` names the filled float64[] fields in the order of the pairs (e.g. ``position``,
-    ``velocity``); ``template`` is a :func:`~omni_vehicle.ros.conversions.joint_state_template`
+    ``velocity``); ``template`` is a :func:`~omni_vehicle.ros._cdr.joint_state_template`
     of ``layout.names`` and those fields, or None for message objects.
     """
     fields = tuple(fields)
@@ -115,7 +115,7 @@ def odometry_output(publisher, frame_id: str, child_frame_id: str,
                     template: CdrTemplate | None) -> Output:
     """An Odometry output: ``publish(stamp_ns, pose_world (3,), twist_body (3,))``.
 
-    ``template`` is an :func:`~omni_vehicle.ros.conversions.odometry_template` of the same
+    ``template`` is an :func:`~omni_vehicle.ros._cdr.odometry_template` of the same
     frames, or None for message objects (:func:`~omni_vehicle.ros.conversions.odometry_msg`).
     """
 

@@ -37,6 +37,7 @@ import numpy as np
 from omni_vehicle.control.heading import ScenarioHeading, scenario_command
 from omni_vehicle.control.limiter import effective_limits, limit_command
 from omni_vehicle.interfaces import TRACTION_ROW_FIELDS, joint_names
+from omni_vehicle.model import wrap_angle
 
 #: Keys of the report summary that describe the run's sizing (what the runner reproduces; the
 #: others describe the bag: its path, topics and the nodes' diagnostics).
@@ -289,16 +290,13 @@ def run_closed_loop(
     target = (0.0, 0.0, 0.0)
     duration_s = scenario.duration_s
     step, set_setpoints = sim.step, sim.set_setpoints
-    arctan2, exp, pi = np.arctan2, np.exp, np.pi
     t_ns = 0
     while True:
         out = step(steps)  # the period [t, t + period) on the setpoints computed at t
         t_ns += period_ns
         state = sim.state
-        # the plant's outputs for t (joint_states wraps beta to (-pi, pi]: np.angle's formula)
-        z = exp(1j * state.beta)
-        beta = arctan2(z.imag, z.real)
-        beta[beta == -pi] = pi
+        # the plant's outputs for t (joint_states carries beta through the model's wrap)
+        beta = wrap_angle(state.beta)
         pose = state.pose_world
         yaw = odom_yaw(float(pose[2]))
         beta_l.append(beta)

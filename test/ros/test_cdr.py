@@ -400,13 +400,11 @@ def test_template_rejects_values_of_the_wrong_length():
 
 
 # --------------------------------------------------------------------------------------------
-# the names that moved stay importable from conversions until the importers switch
+# one owner: the wire format lives here only
 # --------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("name", sorted(conversions._MOVED_TO_CDR))
-def test_moved_cdr_names_are_still_importable_from_conversions(name):
-    assert getattr(conversions, name) is getattr(_cdr, name)
-
-
-def test_conversions_has_no_other_lazy_names():
-    with pytest.raises(AttributeError, match="no attribute 'not_a_name'"):
-        conversions.not_a_name  # noqa: B018
+@pytest.mark.parametrize("name", ["CdrTemplate", "clock_ns_from_cdr", "joint_state_template",
+                                  "odometry_pose_from_cdr", "odometry_template", "twist_from_cdr",
+                                  "joint_positions_from_cdr"])
+def test_cdr_names_are_defined_in_the_cdr_module_only(name):
+    assert getattr(_cdr, name).__module__ == "omni_vehicle.ros._cdr"
+    assert not hasattr(conversions, name)

@@ -35,5 +35,6 @@ def test_diagnostic_array_holds_the_statuses_with_the_stamp():
     ["ERROR", "LEVEL_NAMES", "OK", "STALE", "WARN", "_format_value", "diagnostic_array",
      "diagnostic_status", "status_level", "status_values"],
 )
-def test_moved_diagnostic_names_are_still_importable_from_conversions(name):
-    assert getattr(conversions, name) is getattr(diagnostics, name)
+def test_diagnostic_builders_live_in_the_diagnostics_module_only(name):
+    assert hasattr(diagnostics, name)
+    assert not hasattr(conversions, name)

@@ -105,7 +105,7 @@ def test_suite_in_four_processes_completes_the_manoeuvre_into_a_complete_bag_and
 
 def reader_type(name: str):
     """The message class of ``pkg/msg/Type``."""
-    from omni_vehicle.nodes.recorder import import_message_type
+    from omni_vehicle.ros.msgtypes import import_message_type
 
     return import_message_type(name)
 

@@ -118,7 +118,7 @@ def test_kinematics_killed_brakes_the_plant_with_a_warning_and_a_new_one_takes_o
     from diagnostic_msgs.msg import DiagnosticArray
 
     from omni_vehicle.interfaces import VEHICLE_STATUS_NAME
-    from omni_vehicle.ros.conversions import WARN, status_level
+    from omni_vehicle.ros.diagnostics import WARN, status_level
 
     ns = "/sys_kin_kill"
     op = Operator(executor, ros_context, ns)
