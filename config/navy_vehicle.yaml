@@ -1,4 +1,4 @@
-# The paper's Navy vehicle (ERRATA.md "Default vehicle"): 4 OCILOW pods, 5000 lb with pods,
+# The paper's Navy vehicle (docs/model.md "Default vehicle"): 4 OCILOW pods, 5000 lb with pods,
 # 10,000 lb payload, 1 mph top speed. ROS 2 params file: nodes take it with --params-file;
 # omni_vehicle.model.load_vehicle() reads the `vehicle` section. SI units, names carry them.
 /**:

@@ -1,6 +1,6 @@
 """Pod geometry: the one owner of headings, contact points and the constraint rows A(beta).
 
-Conventions (ERRATA.md, binding): pod i has its steering axis at s_i = L_i (cos a_i, sin a_i) in
+Conventions (docs/model.md, binding): pod i has its steering axis at s_i = L_i (cos a_i, sin a_i) in
 the body frame; beta_i is counter-clockwise from the radial direction a_i. The heading
 h_i = (cos(a_i + beta_i), sin(a_i + beta_i)) points from the steering axis to the wheel contact
 point p_i = s_i + d_i h_i and is the rolling direction; n_i = z x h_i.

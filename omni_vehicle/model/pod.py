@@ -153,7 +153,7 @@ class TireMaterial:
 
 @dataclass(frozen=True)
 class Pod:
-    """One OCILOW wheel pod (ERRATA.md conventions).
+    """One OCILOW wheel pod (the conventions of docs/model.md).
 
     Attributes
     ----------

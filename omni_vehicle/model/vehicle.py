@@ -107,8 +107,8 @@ class Vehicle:
 
     pods: tuple[Pod, ...] = tuple(Pod(position_m=p) for p in _DEFAULT_POSITIONS)
     chassis_mass_kg: float = 4000.0 * LB_KG
-    # Yaw inertias: the 2.4 m x 1.5 m slab of ERRATA.md, m (a^2 + b^2) / 12, split by mass;
-    # together 4238.8 kg m^2.
+    # Yaw inertias: the 2.4 m x 1.5 m slab of docs/model.md "Default vehicle",
+    # m (a^2 + b^2) / 12, split by mass; together 4238.8 kg m^2.
     chassis_yaw_inertia_kgm2: float = 1211.0916
     payload_mass_kg: float = 10000.0 * LB_KG
     payload_yaw_inertia_kgm2: float = 3027.7291
@@ -193,7 +193,7 @@ class Vehicle:
     # -- constructors --------------------------------------------------------------------------
     @classmethod
     def default(cls) -> Vehicle:
-        """The default vehicle of ERRATA.md (4 pods, 6803.9 kg total)."""
+        """The default vehicle of docs/model.md (4 pods, 6803.9 kg total)."""
         return cls()
 
     @classmethod

@@ -51,6 +51,18 @@ def test_no_tracked_file_outside_ci_cites_the_shared_directory():
     assert not hits, "files point outside the repository:\n" + "\n".join(hits)
 
 
+def test_no_tracked_file_names_a_source_file_the_repository_lacks():
+    # The paper's errata and the house style are the developers' sources, not files of a clone:
+    # the product cites docs/model.md and the paper's title instead.
+    names = ("ERRATA" + ".md", "HOUSE_STYLE" + ".md", "ocilow_paper" + ".txt")
+    here = Path(__file__).resolve()
+    hits = [f"{p.relative_to(REPO)}:{k}" for p in tracked_files() if p.resolve() != here
+            and p.suffix in {".py", ".md", ".yaml", ".txt", ".cfg", ".xml"}
+            for k, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
+            if any(n in line for n in names)]
+    assert not hits, "files cite source files that a clone does not have:\n" + "\n".join(hits)
+
+
 def test_the_check_finds_a_citation_when_there_is_one(tmp_path):
     # The scan itself must be able to fail: a file with a citation is reported by line.
     bad = tmp_path / "note.md"
