@@ -21,12 +21,17 @@ import os
 import socket
 import struct
 import subprocess
-import sys
 import threading
 import time
 
 from omni_vehicle.benchmarks.plant import host_speed_model_step_us
-from omni_vehicle.benchmarks.process import REPO, cpu_seconds, use_ros_env
+from omni_vehicle.benchmarks.process import (
+    REPO,
+    cpu_seconds,
+    node_command,
+    stop_processes,
+    use_ros_env,
+)
 
 BRIDGE_CPU_TARGET_PCT = 10.0
 
@@ -110,17 +115,15 @@ def bench_results(window_s: float = 10.0, warmup_s: float = 4.0) -> dict:
 
     env = use_ros_env()  # this process and the plant and bridge it starts: loopback, own domain
     ns = f"/bench_fox_{os.getpid()}"
-    cli = [sys.executable, "-m", "omni_vehicle.cli"]
 
-    def start(*args: str) -> subprocess.Popen:
-        return subprocess.Popen(cli + list(args), env=env, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL, cwd=REPO)
+    def start(node: str, **params) -> subprocess.Popen:
+        return subprocess.Popen(node_command(node, ns, **params), env=env,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=REPO)
 
     results: dict = {"window_s": window_s, "load_average_1min": os.getloadavg()[0]}
     results["host_speed_model_step_us"] = host_speed_model_step_us()
-    plant = start("plant", "--ros-args", "-r", f"__ns:={ns}", "-p", "real_time_factor:=1.0")
-    kinematics = start("kinematics", "--ros-args", "-r", f"__ns:={ns}",
-                       "-p", "cmd_vel_timeout_s:=0.0")
+    plant = start("plant", real_time_factor=1.0)
+    kinematics = start("kinematics", cmd_vel_timeout_s=0.0)
     bridge = None
     ctx = Context()
     rclpy.init(context=ctx)
@@ -175,7 +178,7 @@ def bench_results(window_s: float = 10.0, warmup_s: float = 4.0) -> dict:
         spin(warmup_s)
         window("without_bridge")
         port = _free_port()
-        bridge = start("foxglove", "--ros-args", "-r", f"__ns:={ns}", "-p", f"port:={port}")
+        bridge = start("foxglove", port=port)
         client = _Client(port)
         spin(warmup_s)
         f0, b0 = client.frames, client.bytes
@@ -184,24 +187,14 @@ def bench_results(window_s: float = 10.0, warmup_s: float = 4.0) -> dict:
         results["with_bridge_client_kB_per_s"] = round((client.bytes - b0) / window_s / 1e3, 1)
         client.close()
         client = None
-        bridge.send_signal(2)
-        bridge.wait(timeout=10)
+        stop_processes((bridge,))
         bridge = None
         spin(1.0)
         window("without_bridge_again")
     finally:
         if client is not None:
             client.close()
-        for proc in (bridge, kinematics, plant):
-            if proc is not None and proc.poll() is None:
-                proc.send_signal(2)
-        for proc in (bridge, kinematics, plant):
-            if proc is None:
-                continue
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+        stop_processes((bridge, kinematics, plant))
         executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)

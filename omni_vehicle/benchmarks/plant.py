@@ -26,7 +26,14 @@ import subprocess
 import sys
 import time
 
-from omni_vehicle.benchmarks.process import REPO, cpu_seconds, node_command, ros_env, use_ros_env
+from omni_vehicle.benchmarks.process import (
+    REPO,
+    cpu_seconds,
+    node_command,
+    ros_env,
+    stop_processes,
+    use_ros_env,
+)
 
 CPU_TARGET_PCT = 25.0
 RTF_TARGET = 20.0
@@ -96,13 +103,7 @@ def measure_cpu_share(duration_s: float = 10.0, warmup_s: float = 4.0) -> dict:
         total = 100.0 * (c_prev - cpu0) / (t_prev - wall0)
         rate = (counts["joint_states"] - start_joint_states) / (t_prev - wall0)
     finally:
-        for proc in (kinematics, plant):
-            proc.send_signal(2)
-        for proc in (kinematics, plant):
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+        stop_processes((kinematics, plant))
         executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)

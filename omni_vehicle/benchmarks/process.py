@@ -85,6 +85,24 @@ def node_command(node: str, namespace: str, **params) -> list[str]:
     return cli_command(node, *ros_args(namespace, **params))
 
 
+def stop_processes(procs, sig: int = signal.SIGINT, timeout_s: float = 10.0) -> None:
+    """Send ``sig`` to every running ``subprocess.Popen`` of ``procs`` (None skipped), then wait.
+
+    All get the signal first, so they shut down in parallel; one that is still running after
+    ``timeout_s`` is killed.
+    """
+    procs = [p for p in procs if p is not None]
+    for proc in procs:
+        if proc.poll() is None:
+            proc.send_signal(sig)
+    for proc in procs:
+        try:
+            proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=5.0)
+
+
 class NodeProcess:
     """A node started as its own process; stops it with SIGINT and returns its exit status.
 

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
 import sys
 
 from omni_vehicle.benchmarks.process import (
@@ -11,6 +13,7 @@ from omni_vehicle.benchmarks.process import (
     isolate_environ,
     node_command,
     ros_args,
+    stop_processes,
 )
 
 
@@ -51,3 +54,14 @@ def test_processes_keep_output_after_stop_and_number_restarts(tmp_path):
         procs.start("child", argv).proc.wait(timeout=60)
         assert procs.stop("child") == 0
     assert (tmp_path / "child.log").exists() and (tmp_path / "child.2.log").exists()
+
+
+def test_stop_processes_signals_all_then_kills_one_that_ignores_the_signal():
+    polite = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    stubborn = subprocess.Popen([sys.executable, "-c", (
+        "import signal, sys, time; signal.signal(signal.SIGINT, signal.SIG_IGN); "
+        "print('ready', flush=True); time.sleep(60)")], stdout=subprocess.PIPE, text=True)
+    assert stubborn.stdout.readline().strip() == "ready"  # its handler is installed
+    stop_processes((polite, None, stubborn), timeout_s=2.0)
+    assert polite.returncode != 0 and polite.returncode != -signal.SIGKILL  # SIGINT ended it
+    assert stubborn.returncode == -signal.SIGKILL
