@@ -71,7 +71,6 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from omni_vehicle.model import wrap_angle
 from omni_vehicle.nodes.plant_config import (
     MotorOverrides,
     PlantConfig,
@@ -436,7 +435,7 @@ class PlantNode(Node):
         loop = self._loop
         stamp_ns = loop.t_ns if self._config.publish_clock else self.get_clock().now().nanoseconds
         stamp = ns_to_stamp(stamp_ns)
-        beta = wrap_angle(state.beta)  # (-pi, pi]: the model's one wrap (unchanged if inside)
+        beta = state.beta  # a copy, already in (-pi, pi]: the model wraps it every step
         self._published_beta = beta
         self._outputs.publish(stamp_ns, beta, state, loop.out)
         self._viz.update(loop.t_ns, stamp, state, loop.out)

@@ -37,7 +37,6 @@ import numpy as np
 from omni_vehicle.control.heading import ScenarioHeading, scenario_command
 from omni_vehicle.control.limiter import effective_limits, limit_command
 from omni_vehicle.interfaces import TRACTION_ROW_FIELDS, joint_names
-from omni_vehicle.model import wrap_angle
 
 #: Keys of the report summary that describe the run's sizing (what the runner reproduces; the
 #: others describe the bag: its path, topics and the nodes' diagnostics).
@@ -295,8 +294,8 @@ def run_closed_loop(
         out = step(steps)  # the period [t, t + period) on the setpoints computed at t
         t_ns += period_ns
         state = sim.state
-        # the plant's outputs for t (joint_states carries beta through the model's wrap)
-        beta = wrap_angle(state.beta)
+        # the plant's outputs for t (joint_states carries the model's beta, in (-pi, pi])
+        beta = state.beta
         pose = state.pose_world
         yaw = odom_yaw(float(pose[2]))
         beta_l.append(beta)

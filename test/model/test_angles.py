@@ -46,3 +46,19 @@ def test_simulator_keeps_minus_pi_steering_in_its_documented_range():
     n = Vehicle.default().n_pods
     sim = Simulator(Vehicle.default(), initial_beta=np.full(n, -math.pi))
     np.testing.assert_array_equal(sim.state.beta, np.full(n, math.pi))
+
+
+def test_simulator_keeps_steering_in_range_while_it_turns_through_pi_again_and_again():
+    # The plant's joint_states and the offline runner publish state.beta as it is: the model
+    # must keep it in (-pi, pi] at every step, not only at the start.
+    vehicle = Vehicle.default()
+    sim = Simulator(vehicle, initial_beta=np.full(vehicle.n_pods, 3.0))
+    sim.set_setpoints(np.full(vehicle.n_pods, 2.0), np.zeros(vehicle.n_pods))
+    seen = []
+    for _ in range(60):  # 3 s at 2 rad/s: about one turn, through +pi and out at -pi
+        sim.step(50)
+        beta = sim.state.beta
+        assert np.all(beta > -math.pi) and np.all(beta <= math.pi)
+        seen.append(beta.copy())
+    seen = np.array(seen)
+    assert np.any(np.diff(seen[:, 0]) < -math.pi)  # it did wrap
