@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 import threading
 
 import numpy as np
@@ -64,7 +63,13 @@ from omni_vehicle.interfaces import SUITE_TOPICS, TRACTION_ROW_FIELDS
 from omni_vehicle.ros._cdr import twist_from_cdr
 from omni_vehicle.ros.conversions import MessageError
 from omni_vehicle.ros.diagnostics import ThrottledWarnings
-from omni_vehicle.ros.params import ConfigError, declare_config, load_node_vehicle, ros_param
+from omni_vehicle.ros.params import (
+    ConfigError,
+    check_finite_ranges,
+    declare_config,
+    load_node_vehicle,
+    ros_param,
+)
 from omni_vehicle.ros.runner import run_node
 from omni_vehicle.ros.viz import LATCHED_QOS
 from omni_vehicle.viz.frames import static_transforms
@@ -147,10 +152,7 @@ class FoxgloveConfig:
     def __post_init__(self):
         if not self.host:
             raise ValueError("host must be an address to bind, got ''")
-        for name in ("teleop_max_rate_hz", "scene_rate_hz", "tf_rate_hz"):
-            value = getattr(self, name)
-            if not math.isfinite(value) or value <= 0.0:
-                raise ValueError(f"{name} must be > 0, got {value!r}")
+        check_finite_ranges(self, positive=("teleop_max_rate_hz", "scene_rate_hz", "tf_rate_hz"))
 
 
 def is_loopback(host: str) -> bool:

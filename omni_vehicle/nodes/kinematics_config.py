@@ -9,9 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 
-import numpy as np
-
-from omni_vehicle.ros.params import ros_param
+from omni_vehicle.ros.params import check_finite_ranges, ros_param
 
 
 @dataclasses.dataclass(frozen=True)
@@ -109,21 +107,10 @@ class KinematicsConfig:
     )
 
     def __post_init__(self):
-        for name in (
-            "rate_hz",
-            "max_linear_accel_mps2",
-            "max_angular_accel_radps2",
-            "diagnostics_period_s",
-        ):
-            value = getattr(self, name)
-            if not np.isfinite(value) or value <= 0.0:
-                raise ValueError(f"{name} must be > 0, got {value!r}")
-        for name in (
-            "cmd_vel_timeout_s",
-            "joint_states_timeout_s",
-            "max_wheel_speed_radps",
-            "max_steer_rate_radps",
-        ):
-            value = getattr(self, name)
-            if not np.isfinite(value) or value < 0.0:
-                raise ValueError(f"{name} must be >= 0, got {value!r}")
+        check_finite_ranges(
+            self,
+            positive=("rate_hz", "max_linear_accel_mps2", "max_angular_accel_radps2",
+                      "diagnostics_period_s"),
+            non_negative=("cmd_vel_timeout_s", "joint_states_timeout_s", "max_wheel_speed_radps",
+                          "max_steer_rate_radps"),
+        )

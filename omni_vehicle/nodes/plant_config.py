@@ -12,7 +12,7 @@ import dataclasses
 import math
 
 from omni_vehicle.config_files import shipped_or_given
-from omni_vehicle.ros.params import ConfigError, ros_param
+from omni_vehicle.ros.params import ConfigError, check_finite_ranges, ros_param
 
 
 @dataclasses.dataclass(frozen=True)
@@ -149,19 +149,12 @@ class PlantConfig:
     )
 
     def __post_init__(self):
-        for name in ("dt_s", "publish_rate_hz", "diagnostics_rate_hz", "markers_rate_hz"):
-            value = getattr(self, name)
-            if not math.isfinite(value) or value <= 0.0:
-                raise ValueError(f"{name} must be > 0, got {value!r}")
-        for name in (
-            "real_time_factor",
-            "setpoint_timeout_s",
-            "max_catch_up_s",
-            "fast_sync_timeout_s",
-        ):
-            value = getattr(self, name)
-            if not math.isfinite(value) or value < 0.0:
-                raise ValueError(f"{name} must be >= 0, got {value!r}")
+        check_finite_ranges(
+            self,
+            positive=("dt_s", "publish_rate_hz", "diagnostics_rate_hz", "markers_rate_hz"),
+            non_negative=("real_time_factor", "setpoint_timeout_s", "max_catch_up_s",
+                          "fast_sync_timeout_s"),
+        )
         dt_ns = self.dt_s * 1e9
         if abs(dt_ns - round(dt_ns)) > 1e-6 * dt_ns:
             raise ValueError(f"dt_s must be a whole number of nanoseconds, got {self.dt_s!r}")

@@ -126,6 +126,21 @@ def ros_param(
 # --------------------------------------------------------------------------------------------
 # field introspection
 # --------------------------------------------------------------------------------------------
+def check_finite_ranges(config, positive: tuple[str, ...] = (),
+                        non_negative: tuple[str, ...] = ()) -> None:
+    """Raise ``ValueError`` naming the first field of ``config`` outside its range.
+
+    For a config dataclass's ``__post_init__``: each field in ``positive`` must be finite and
+    > 0, each in ``non_negative`` finite and >= 0 ("rate_hz must be > 0, got 0.0").
+    """
+    for names, ok, rule in ((positive, lambda v: v > 0.0, "> 0"),
+                            (non_negative, lambda v: v >= 0.0, ">= 0")):
+        for name in names:
+            value = getattr(config, name)
+            if not math.isfinite(value) or not ok(value):
+                raise ValueError(f"{name} must be {rule}, got {value!r}")
+
+
 def _unit_from_name(name: str) -> str:
     for suffix, unit in _UNIT_SUFFIXES:
         if name.endswith(suffix):

@@ -222,3 +222,22 @@ def test_the_dataclass_rule_leads_the_start_up_error(ros_context):
     with pytest.raises(ConfigError, match=r"^gain must be <= 10 rate_hz, got 900.0\. Fix it"):
         declare_config(node, _Toy)
     node.destroy_node()
+
+
+def test_check_finite_ranges_names_the_first_field_out_of_range():
+    from omni_vehicle.ros.params import check_finite_ranges
+
+    @dataclasses.dataclass(frozen=True)
+    class Rates:
+        rate_hz: float = 1.0
+        timeout_s: float = 0.0
+
+    check_finite_ranges(Rates(), positive=("rate_hz",), non_negative=("timeout_s",))
+    with pytest.raises(ValueError, match=r"^rate_hz must be > 0, got 0\.0$"):
+        check_finite_ranges(Rates(rate_hz=0.0), positive=("rate_hz",))
+    with pytest.raises(ValueError, match=r"^rate_hz must be > 0, got nan$"):
+        check_finite_ranges(Rates(rate_hz=float("nan")), positive=("rate_hz",))
+    with pytest.raises(ValueError, match=r"^timeout_s must be >= 0, got -1\.0$"):
+        check_finite_ranges(Rates(timeout_s=-1.0), non_negative=("timeout_s",))
+    with pytest.raises(ValueError, match=r"^timeout_s must be >= 0, got inf$"):
+        check_finite_ranges(Rates(timeout_s=float("inf")), non_negative=("timeout_s",))
