@@ -3,11 +3,16 @@
 Load run (:func:`run_load`, numbers from :func:`load_results`): plant (real time, wall clock),
 kinematics and recorder each in their own process; three *flood* processes (``python -m
 omni_vehicle.benchmarks.system flood ...``, :func:`flood`) publish ``cmd_vel`` at 1 kHz each with
-QoS reliable, keep-last 10000 (the recorder's default ``qos_depth`` is 10000 too: a reliable
-keep-last writer overwrites unacknowledged samples once its history is full, so the history
-must cover the longest stall of a CPU-starved subscriber, here 10 s), after both subscribers
-(recorder and kinematics) have matched, and wait for every message to be acknowledged before
-they exit. Each command is numbered (``linear.z`` = index, ``angular.x`` = flood id; both
+QoS reliable, transient local, keep-last 10000 (the recorder's default ``qos_depth`` is 10000
+too: a reliable keep-last writer overwrites unacknowledged samples once its history is full, so
+the history must cover the longest stall of a CPU-starved subscriber, here 10 s), after both
+subscribers (recorder and kinematics) have matched, and wait for every message to be
+acknowledged before they exit. Transient local because matching is not symmetric: a writer
+counts a reader as matched as soon as it has discovered it, but the reader may discover the
+writer later (on a loaded host, hundreds of ms later), and a volatile reader drops what was
+sent before; with transient local on both sides (the recorder offers it where every publisher
+does, as rosbag2 does) that first stretch comes from the writer's history.
+Each command is numbered (``linear.z`` = index, ``angular.x`` = flood id; both
 ignored by the planar kinematics), so the recorder's loss is exact: messages published minus
 distinct (id, index) pairs in the bag. The commands alternate every ``switch_s`` between the two
 twists of :mod:`omni_vehicle.benchmarks.latency` (all floods switch on the same wall-clock
@@ -79,7 +84,7 @@ def flood(namespace: str, flood_id: int, rate_hz: float, duration_s: float, swit
     from rclpy.context import Context
     from rclpy.duration import Duration
     from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     ctx = Context()
     rclpy.init(context=ctx)
@@ -87,7 +92,8 @@ def flood(namespace: str, flood_id: int, rate_hz: float, duration_s: float, swit
     node = rclpy.create_node(f"flood_{flood_id}", namespace=namespace, context=ctx)
     ex.add_node(node)
     qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=FLOOD_DEPTH,
-                     reliability=ReliabilityPolicy.RELIABLE)
+                     reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
     pub = node.create_publisher(Twist, "cmd_vel", qos)
     result = {"id": flood_id, "published": 0, "t_start": None, "t_end": None, "acked": False,
               "phase_first_publish": {}}
