@@ -10,7 +10,7 @@ subscribers (recorder and kinematics) have matched, and wait for every message t
 acknowledged before they exit. Transient local because matching is not symmetric: a writer
 counts a reader as matched as soon as it has discovered it, but the reader may discover the
 writer later (on a loaded host, hundreds of ms later), and a volatile reader drops what was
-sent before; with transient local on both sides (the recorder offers it where every publisher
+sent before; with transient local on both sides (the recorder requests it where every publisher
 does, as rosbag2 does) that first stretch comes from the writer's history.
 Each command is numbered (``linear.z`` = index, ``angular.x`` = flood id; both
 ignored by the planar kinematics), so the recorder's loss is exact: messages published minus

@@ -2,9 +2,11 @@
 
 The run is :func:`omni_vehicle.benchmarks.system.run_load` (the benchmark's own code path,
 shorter here): plant in real time, kinematics and recorder in their own processes, three flood
-processes publishing numbered commands with QoS reliable, keep-last 10000 (10 s of history, so
-a starved recorder is not overtaken by the writer's own history), once both subscribers
-have matched, and waiting for every message to be acknowledged. Only counts are asserted:
+processes publishing numbered commands with QoS reliable, transient local, keep-last 10000
+(10 s of history, so a starved recorder is not overtaken by the writer's own history; transient
+local so that what a writer sends before the recorder has matched it is not lost), once both
+subscribers have matched, and waiting for every message to be acknowledged.
+Only counts are asserted:
 
 - the recorder loses nothing: every (flood, index) pair published is in the bag, exactly once;
 - the kinematics node keeps publishing pod_setpoints, and the plant joint_states, in every
