@@ -39,7 +39,6 @@ mappings; the ``maneuver`` node reads it through its ``scenario_file`` parameter
 
 from __future__ import annotations
 
-import bisect
 import math
 import os
 from dataclasses import dataclass, field
@@ -73,6 +72,13 @@ def _finite_float(value: Any, what: str) -> float:
     if not math.isfinite(out):
         raise ValueError(f"{what} must be finite, got {value!r}")
     return out
+
+
+def _kernels():
+    """:mod:`omni_vehicle.control.kernels`, imported on first use (numba loads with it)."""
+    from omni_vehicle.control import kernels
+
+    return kernels
 
 
 def _rotate(vx: float, vy: float, angle: float) -> tuple[float, float]:
@@ -137,13 +143,6 @@ class Segment:
     def speed_mps(self) -> float:
         """Translational speed |(v_x, v_y)| of the segment, m/s (frame-independent)."""
         return math.hypot(self.twist[0], self.twist[1])
-
-    def twist_body(self, theta: float) -> tuple[float, float, float]:
-        """The segment's twist in body axes at heading ``theta`` (rad, world frame)."""
-        vx, vy, omega = self.twist
-        if self.frame == "world":
-            vx, vy = _rotate(vx, vy, -theta)
-        return vx, vy, omega
 
     @classmethod
     def from_dict(cls, d: dict) -> Segment:
@@ -220,6 +219,7 @@ class Scenario:
     description: str = ""
     blend_shape: str = "cosine"
     _starts: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    _packed: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         segments = tuple(self.segments)
@@ -235,6 +235,18 @@ class Scenario:
             starts.append(starts[-1] + seg.duration_s)
         object.__setattr__(self, "segments", segments)
         object.__setattr__(self, "_starts", tuple(starts))
+        k = _kernels()
+        tab = np.zeros((len(segments), k.SEG_COLUMNS))
+        for i, seg in enumerate(segments):
+            tab[i, k.SEG_START] = starts[i]
+            tab[i, k.SEG_DURATION] = seg.duration_s
+            tab[i, k.SEG_VX:k.SEG_OMEGA + 1] = seg.twist
+            tab[i, k.SEG_WORLD] = 1.0 if seg.frame == "world" else 0.0
+            tab[i, k.SEG_BLEND] = seg.blend_s
+        tab.flags.writeable = False
+        shape = k.SHAPE_LINEAR if self.blend_shape == "linear" else k.SHAPE_COSINE
+        duration = starts[-1] + segments[-1].duration_s
+        object.__setattr__(self, "_packed", (tab, shape, duration))
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -292,7 +304,7 @@ class Scenario:
     @property
     def duration_s(self) -> float:
         """Total length of all segments, s; the twist is zero from then on."""
-        return self._starts[-1] + self.segments[-1].duration_s
+        return self._packed[2]
 
     @property
     def start_times_s(self) -> tuple[float, ...]:
@@ -315,35 +327,27 @@ class Scenario:
         return max(abs(s.twist[2]) for s in self.segments)
 
     # ------------------------------------------------------------------ evaluation
-    def _blend(self, s: float) -> float:
-        """Blend weight w(s) for s in [0, 1]."""
-        s = min(max(s, 0.0), 1.0)
-        if self.blend_shape == "linear":
-            return s
-        return 0.5 * (1.0 - math.cos(math.pi * s))
+    # The evaluation is compiled (omni_vehicle.control.kernels) on the packed table: the one
+    # implementation the maneuver node (per tick) and the offline closed loop (per run) share.
+    @property
+    def packed(self) -> tuple[np.ndarray, int, float]:
+        """``(tab, shape, duration)``: the packed form the compiled kernels evaluate.
 
-    def _blend_integral(self, s: float) -> float:
-        """Integral of w over [0, s] in units of the blend time (s in [0, 1])."""
-        s = min(max(s, 0.0), 1.0)
-        if self.blend_shape == "linear":
-            return 0.5 * s * s
-        return 0.5 * s - math.sin(math.pi * s) / (2.0 * math.pi)
+        ``tab`` (K, 7) holds per segment its start, duration, twist (v_x, v_y, omega), 1.0 for
+        a world-frame segment and its blend time (:mod:`omni_vehicle.control.kernels`);
+        ``shape`` codes :attr:`blend_shape`; ``duration`` is :attr:`duration_s`. Read-only.
+        """
+        return self._packed
 
     def segment_index(self, t_s: float) -> int | None:
         """Index of the segment active at ``t_s`` (None before 0 and from the end on)."""
-        if not (0.0 <= t_s < self.duration_s):
-            return None
-        k = bisect.bisect_right(self._starts, t_s) - 1  # = searchsorted(side="right"), no array
-        return min(max(k, 0), len(self.segments) - 1)
+        tab, _, duration = self._packed
+        k = _kernels().segment_index(tab, duration, float(t_s))
+        return None if k < 0 else int(k)
 
     def _twist_in_segment(self, k: int, local_s: float, theta: float) -> tuple[float, float, float]:
-        seg = self.segments[k]
-        current = seg.twist_body(theta)
-        if seg.blend_s <= 0.0 or local_s >= seg.blend_s:
-            return current
-        previous = self.segments[k - 1].twist_body(theta) if k > 0 else (0.0, 0.0, 0.0)
-        w = self._blend(local_s / seg.blend_s)
-        return tuple((1.0 - w) * p + w * c for p, c in zip(previous, current, strict=True))
+        tab, shape, _ = self._packed
+        return _kernels().twist_in_segment(tab, shape, k, float(local_s), float(theta))
 
     def twist_body(self, t_s: float, theta: float = 0.0) -> tuple[float, float, float]:
         """Commanded body twist at time ``t_s``.
@@ -361,10 +365,8 @@ class Scenario:
         tuple of 3 float
             (v_x, v_y, omega) in body axes: m/s, m/s, rad/s.
         """
-        k = self.segment_index(float(t_s))
-        if k is None:
-            return (0.0, 0.0, 0.0)
-        return self._twist_in_segment(k, float(t_s) - self._starts[k], float(theta))
+        tab, shape, duration = self._packed
+        return _kernels().scenario_twist(tab, shape, duration, float(t_s), float(theta))
 
     def twist_world(self, t_s: float, theta: float = 0.0) -> tuple[float, float, float]:
         """Commanded (X_dot, Y_dot, omega) in world axes at ``t_s`` and heading ``theta``."""
@@ -378,25 +380,13 @@ class Scenario:
         The yaw rate does not depend on the heading (omega is frame-independent), so this is
         exact: the sum of each segment's ``omega * (duration - blend) + blended part``.
         """
-        t = min(max(float(t_s), 0.0), self.duration_s)
-        theta = float(theta0)
-        for k, seg in enumerate(self.segments):
-            start = self._starts[k]
-            if t <= start:
-                break
-            theta += self._segment_yaw(k, min(t - start, seg.duration_s))
-        return theta
+        tab, shape, duration = self._packed
+        return _kernels().scenario_heading(tab, shape, duration, float(t_s), float(theta0))
 
     def _segment_yaw(self, k: int, local_s: float) -> float:
         """Heading change over the first ``local_s`` seconds of segment ``k``, rad."""
-        seg = self.segments[k]
-        omega = seg.twist[2]
-        if seg.blend_s <= 0.0:
-            return omega * local_s
-        prev = self.segments[k - 1].twist[2] if k > 0 else 0.0
-        in_blend = min(local_s, seg.blend_s)
-        wint = self._blend_integral(in_blend / seg.blend_s) * seg.blend_s
-        return prev * (in_blend - wint) + omega * wint + omega * max(local_s - seg.blend_s, 0.0)
+        tab, shape, _ = self._packed
+        return _kernels().segment_yaw(tab, shape, k, float(local_s))
 
     def target_path(
         self, dt_s: float = 0.01, initial_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)

@@ -5,18 +5,23 @@ Numbers (medians where repeated), all with the host-speed reference ``host_speed
 section does):
 
 - ``case_s_fig14``: one Fig. 14 case in this process (offline closed loop + summary), split
-  into ``loop_s`` and ``summary_s``; ``cases_per_s_per_core`` = 1 / case_s_fig14;
-- ``model_calls_s``: the model calls of that loop alone (per control period ``step(10)``,
-  ``state``, the traction table, the inverse kinematics and ``set_setpoints``, replaying the
-  case's own commands): the floor the runner cannot go below without a cheaper model API;
-  ``control_logic_s`` = loop_s - model_calls_s is the runner's own share (heading, scenario,
-  limiter, bookkeeping);
-- ``parallel_efficiency_2_workers``: the same M cases serially in this process (T1) and on a
-  warmed-up 2-process LocalCluster (T2, cluster start excluded): T1 / (2 T2);
-- ``dask_overhead_per_case_s`` = (2 T2 - T1) / M, and as a fraction of a case;
+  into ``loop_s`` (the compiled closed loop: model steps and the per-tick control kernels) and
+  ``summary_s``; ``cases_per_s_per_core`` = 1 / case_s_fig14; ``worker_case_s``: a case as a
+  worker runs it (:func:`omni_vehicle.study.cases.evaluate_batch`: the vehicle variant built
+  from its YAML mapping, the loop, the summary and the result row);
+- steady-state parallel costs, from sweeps of ``m_small`` and ``m_large`` cases: serially in
+  this process (``workers=0``: the same batch files, no Dask) and on a warmed-up 2-process
+  LocalCluster (cluster start and the workers' first kernel load excluded). Per case
+  ``serial_case_s`` = T1(m_large) / m_large and ``dask_case_s`` = (T2(m_large) - T2(m_small))
+  / (m_large - m_small) (the wall time one more case adds on 2 workers); the fixed cost of a
+  sweep on a running cluster (client connection, payload scatter, the result table)
+  ``dask_sweep_fixed_s`` = T2(m_small) - m_small * dask_case_s;
+  ``parallel_efficiency_2_workers`` = serial_case_s / (2 dask_case_s);
+  ``dask_overhead_fraction_of_case`` = (2 dask_case_s - serial_case_s) / serial_case_s;
 - ``study_wall_s``: a whole ``run_sweep`` of ``study_cases`` Fig. 14 cases on a fresh 2-worker
-  LocalCluster, cluster start and the envelope included (1,000 cases in full mode; quick mode
-  runs fewer and also gives the extrapolation to 1,000).
+  LocalCluster, cluster start, the workers' first kernel load and the envelope (figures)
+  included: 1,000 cases in full mode; quick mode runs 100 and extrapolates to 1,000 as
+  study_wall_s + 900 dask_case_s (the fixed costs once).
 """
 
 from __future__ import annotations
@@ -52,25 +57,11 @@ def _warm(_=None) -> bool:
     return True
 
 
-def _model_calls_s(vehicle, res) -> float:
-    """Seconds of the model calls alone of the closed loop that produced ``res`` (docstring)."""
-    import numpy as np
+def _sweep_s(study, out: Path, **kw) -> float:
+    from omni_vehicle.study.sweep import run_sweep
 
-    from omni_vehicle.model import InverseKinematics, Simulator
-    from omni_vehicle.study.runner import RECORDED_FIELDS, LoopConfig
-
-    steps = LoopConfig().steps_per_period
-    sim, ik = Simulator(vehicle), InverseKinematics(vehicle)
-    zeros = np.zeros(vehicle.n_pods)
-    sim.set_setpoints(zeros, zeros)
-    twists, betas = list(res.limited_twist), list(res.beta)
     t0 = time.perf_counter()
-    for twist, beta in zip(twists, betas, strict=True):
-        out = sim.step(steps)
-        sim.state  # noqa: B018 (the runner reads it every period)
-        out.table(RECORDED_FIELDS)
-        beta_dot, phi_dot = ik(twist, beta)
-        sim.set_setpoints(beta_dot, phi_dot)
+    run_sweep(study, out, report=False, **kw)
     return time.perf_counter() - t0
 
 
@@ -80,15 +71,16 @@ def bench_results(quick: bool = False) -> dict:
 
     from omni_vehicle.model import Vehicle
     from omni_vehicle.scenario import Scenario
+    from omni_vehicle.study.cases import evaluate_batch
     from omni_vehicle.study.runner import run_closed_loop
     from omni_vehicle.study.spec import load_study
-    from omni_vehicle.study.sweep import run_sweep
+    from omni_vehicle.study.sweep import payload_of, run_sweep
 
     results: dict = {"host_speed_model_step_us": host_speed_model_step_us()}
     vehicle, scenario = Vehicle.default(), Scenario.default()
     run_closed_loop(vehicle, scenario).summary()  # warm: kernels loaded, imports done
-    loops, sums, floors = [], [], []
-    for _ in range(2 if quick else 5):
+    loops, sums = [], []
+    for _ in range(3 if quick else 7):
         t0 = time.perf_counter()
         res = run_closed_loop(vehicle, scenario)
         t1 = time.perf_counter()
@@ -96,49 +88,50 @@ def bench_results(quick: bool = False) -> dict:
         t2 = time.perf_counter()
         loops.append(t1 - t0)
         sums.append(t2 - t1)
-        floors.append(_model_calls_s(vehicle, res))  # side by side with the loop it replays
     case_s = statistics.median(a + b for a, b in zip(loops, sums, strict=True))
     results.update(
         scenario=f"fig14 ({scenario.duration_s:.1f} s + 0.5 s hold)",
         case_s_fig14=case_s,
         loop_s=statistics.median(loops),
         summary_s=statistics.median(sums),
-        model_calls_s=statistics.median(floors),
-        control_logic_s=statistics.median(a - b for a, b in zip(loops, floors, strict=True)),
         cases_per_s_per_core=1.0 / case_s,
         cases_per_s_per_core_target=20.0,
     )
 
-    m = 8 if quick else 16
+    m_small, m_large = (8, 40) if quick else (16, 120)
     with tempfile.TemporaryDirectory(prefix="omni_study_bench_") as tmp:
         tmp = Path(tmp)
-        study = load_study(_study_file(tmp, m))
+        small, large = load_study(_study_file(tmp, m_small)), load_study(_study_file(tmp, m_large))
+        payload, cases = payload_of(large), large.cases()
         t0 = time.perf_counter()
-        run_sweep(study, tmp / "serial", workers=0, report=False)
-        t1_s = time.perf_counter() - t0
+        evaluate_batch(payload, cases[:m_small])
+        results["worker_case_s"] = (time.perf_counter() - t0) / m_small
+        t1_large = _sweep_s(large, tmp / "serial", workers=0)
         cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                host="127.0.0.1", dashboard_address=None, silence_logs=40)
         try:
             with Client(cluster) as client:
                 client.run(_warm)
-                t0 = time.perf_counter()
-                run_sweep(study, tmp / "dask", scheduler=cluster.scheduler_address,
-                          report=False)
-                t2_s = time.perf_counter() - t0
+                address = cluster.scheduler_address
+                t2_small = _sweep_s(small, tmp / "dask_small", scheduler=address)
+                t2_large = _sweep_s(large, tmp / "dask_large", scheduler=address)
         finally:
             cluster.close()
+        serial_case = t1_large / m_large
+        dask_case = (t2_large - t2_small) / (m_large - m_small)
         results.update(
-            parallel_cases=m,
-            serial_wall_s=t1_s,
-            dask_2_workers_wall_s=t2_s,
-            parallel_efficiency_2_workers=t1_s / (2.0 * t2_s),
+            m_small=m_small,
+            m_large=m_large,
+            serial_case_s=serial_case,
+            dask_case_s=dask_case,
+            dask_sweep_fixed_s=t2_small - m_small * dask_case,
+            parallel_efficiency_2_workers=serial_case / (2.0 * dask_case),
             parallel_efficiency_target=0.8,
-            dask_overhead_per_case_s=(2.0 * t2_s - t1_s) / m,
-            dask_overhead_fraction_of_case=(2.0 * t2_s - t1_s) / t1_s,
+            dask_overhead_fraction_of_case=(2.0 * dask_case - serial_case) / serial_case,
             dask_overhead_target=0.10,
         )
 
-        n = 20 if quick else 1000
+        n = 100 if quick else 1000
         big = load_study(_study_file(tmp, n))
         t0 = time.perf_counter()
         run_sweep(big, tmp / "big", workers=2)
@@ -146,7 +139,7 @@ def bench_results(quick: bool = False) -> dict:
         results.update(study_cases=n, study_wall_s=wall, study_workers=2,
                        study_1000_cases_target_s=60.0)
         if n != 1000:
-            results["study_1000_cases_wall_s_extrapolated"] = wall * 1000.0 / n
+            results["study_1000_cases_wall_s_extrapolated"] = wall + (1000 - n) * dask_case
     results["cpus"] = os.cpu_count()
     return results
 

@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import math
 
+from omni_vehicle.control import kernels
+
 #: Accepted values of ``heading_source``.
 HEADING_SOURCES = ("auto", "odom", "open_loop")
 
@@ -28,13 +30,11 @@ def scenario_command(scenario, t_s: float, theta: float) -> tuple[float, float, 
     """The body twist a scenario commands at scenario time ``t_s`` and heading ``theta``.
 
     Zero outside [0, duration) and whenever the scenario would give a non-finite value (the
-    node logs that case; see :func:`is_finite_twist`).
+    node logs that case; see :func:`is_finite_twist`). Compiled:
+    :func:`omni_vehicle.control.kernels.scenario_command` on :attr:`Scenario.packed`.
     """
-    if 0.0 <= t_s < scenario.duration_s:
-        twist = scenario.twist_body(t_s, theta)
-        if is_finite_twist(twist):
-            return twist
-    return (0.0, 0.0, 0.0)
+    tab, shape, duration = scenario.packed
+    return kernels.scenario_command(tab, shape, duration, float(t_s), float(theta))
 
 
 def is_finite_twist(twist) -> bool:
@@ -48,6 +48,10 @@ def is_finite_twist(twist) -> bool:
 
 class ScenarioHeading:
     """Heading for world-frame segments, from odometry or open loop (module docstring).
+
+    The state machine is compiled (:mod:`omni_vehicle.control.kernels`, ``heading_*``): this
+    class holds its packed state for the maneuver node; the offline closed loop runs the same
+    kernels on its own copy.
 
     Parameters
     ----------
@@ -70,23 +74,38 @@ class ScenarioHeading:
         self.odom_timeout_ns = int(odom_timeout_ns)
         #: True when odometry is wanted at all (subscribe to it only then).
         self.uses_odom = scenario.has_world_segments and source != "open_loop"
-        self.theta0 = 0.0
-        self.odom_yaw: float | None = None
-        self.odom_stamp_ns: int | None = None
-        self.using_odom = False
+        #: Packed state ``(hs, hstamp)`` of the compiled state machine.
+        self.state = kernels.new_heading_state()
+
+    @property
+    def theta0(self) -> float:
+        """Initial heading of the open-loop integral, rad."""
+        return float(self.state[0][kernels.H_THETA0])
+
+    @property
+    def odom_yaw(self) -> float | None:
+        """Latest odometry yaw taken, rad (None before the first)."""
+        hs = self.state[0]
+        return float(hs[kernels.H_YAW]) if hs[kernels.H_HAS_ODOM] else None
+
+    @property
+    def odom_stamp_ns(self) -> int | None:
+        """Node-clock time of :attr:`odom_yaw`, ns (None before the first)."""
+        return int(self.state[1][0]) if self.state[0][kernels.H_HAS_ODOM] else None
+
+    @property
+    def using_odom(self) -> bool:
+        """True while the heading comes from odometry."""
+        return bool(self.state[0][kernels.H_USING_ODOM])
 
     def on_odom(self, yaw: float, now_ns: int) -> bool:
         """Take an odometry yaw (rad) received at ``now_ns``; False (ignored) if not finite."""
-        if not math.isfinite(yaw):
-            return False
-        self.odom_yaw = float(yaw)
-        self.odom_stamp_ns = int(now_ns)
-        return True
+        hs, hstamp = self.state
+        return bool(kernels.heading_on_odom(hs, hstamp, float(yaw), int(now_ns)))
 
     def start(self) -> None:
         """The scenario starts: the open-loop heading begins at the latest odometry yaw, if any."""
-        if self.odom_yaw is not None:
-            self.theta0 = self.odom_yaw
+        kernels.heading_start(self.state[0])
 
     def heading(self, t_s: float, now_ns: int) -> tuple[float, str]:
         """Heading (rad) at scenario time ``t_s`` and node-clock time ``now_ns``, and an event.
@@ -94,17 +113,14 @@ class ScenarioHeading:
         The event is :data:`EVENT_ODOM` on switching to odometry, :data:`EVENT_STALE` when odom
         is wanted but not fresh (the open-loop heading is used), else :data:`EVENT_NONE`.
         """
-        if not self.uses_odom:
-            return self.scenario.heading(t_s, self.theta0), EVENT_NONE
-        fresh = (
-            self.odom_yaw is not None
-            and self.odom_stamp_ns is not None
-            and now_ns - self.odom_stamp_ns <= self.odom_timeout_ns
-        )
-        if fresh:
-            event = EVENT_NONE if self.using_odom else EVENT_ODOM
-            self.using_odom = True
-            return self.odom_yaw, event
-        event = EVENT_STALE if (self.using_odom or self.source == "odom") else EVENT_NONE
-        self.using_odom = False
-        return self.scenario.heading(t_s, self.theta0), event
+        hs, hstamp = self.state
+        tab, shape, duration = self.scenario.packed
+        theta, event = kernels.heading_at(hs, hstamp, self.uses_odom, self.source == "odom",
+                                          self.odom_timeout_ns, tab, shape, duration,
+                                          float(t_s), int(now_ns))
+        return theta, _EVENTS[event]
+
+
+#: Event names by :mod:`~omni_vehicle.control.kernels` code (``EV_NONE``, ``EV_ODOM``,
+#: ``EV_STALE``).
+_EVENTS = (EVENT_NONE, EVENT_ODOM, EVENT_STALE)

@@ -1,8 +1,9 @@
 """Command shaping of the kinematics node: acceleration ramps and joint-limit scaling of a twist.
 
 ROS-free (numpy and the model's inverse kinematics only), so it is tested without a graph. The
-one owner of this rule: the ``kinematics`` node and the offline closed-loop runner
-(:mod:`omni_vehicle.study.runner`) both call it.
+one owner of this rule is its compiled kernel (:func:`omni_vehicle.control.kernels.limit_twist`):
+the ``kinematics`` node calls it through :func:`limit_command` every period, the offline closed
+loop (:mod:`omni_vehicle.study.runner`) from compiled code.
 
 Two rules, in this order, every control period:
 
@@ -22,10 +23,11 @@ around (beta_dot up to |v| / d) slows the vehicle as fast as the steering rate r
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from omni_vehicle.control import kernels
 
 
 @dataclass(frozen=True)
@@ -59,7 +61,7 @@ def ramp_twist(
     max_linear_accel_mps2: float,
     max_angular_accel_radps2: float,
 ) -> tuple[np.ndarray, bool]:
-    """Move ``previous`` towards ``target`` within the acceleration limits.
+    """Move ``previous`` towards ``target`` within the acceleration limits (rule 1).
 
     Returns
     -------
@@ -67,37 +69,29 @@ def ramp_twist(
     limited : bool
         True if the target was not reached this period.
     """
-    # Python floats, not (3,) arrays: the same IEEE operations (no fused multiply-add either
-    # way), a fraction of the cost at one call per control period.
-    px, py, pz = previous.tolist() if isinstance(previous, np.ndarray) else map(float, previous)
-    tx, ty, tz = target.tolist() if isinstance(target, np.ndarray) else map(float, target)
-    dx, dy, dz = tx - px, ty - py, tz - pz
-    dv = math.hypot(dx, dy)
-    dw = abs(dz)
-    factor = 1.0
-    if dv > max_linear_accel_mps2 * dt_s:
-        factor = min(factor, max_linear_accel_mps2 * dt_s / dv)
-    if dw > max_angular_accel_radps2 * dt_s:
-        factor = min(factor, max_angular_accel_radps2 * dt_s / dw)
-    twist = np.array((px + factor * dx, py + factor * dy, pz + factor * dz))
-    return twist, factor < 1.0
+    twist = np.empty(3)
+    limited = kernels.ramp_twist(_twist3("previous", previous), _twist3("target", target),
+                                 float(dt_s), float(max_linear_accel_mps2),
+                                 float(max_angular_accel_radps2), twist)
+    return twist, bool(limited)
 
 
-def _kinematics():
-    """The model's ``(InverseKinematics, inverse_kinematics)``, imported on first use.
-
-    Importing this module stays cheap (no compiled model until a command is limited), and a
-    control loop pays the import once, not every period.
-    """
-    global _KINEMATICS
-    if _KINEMATICS is None:
-        from omni_vehicle.model import InverseKinematics, inverse_kinematics
-
-        _KINEMATICS = (InverseKinematics, inverse_kinematics)
-    return _KINEMATICS
+def _twist3(name: str, value) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != (3,):
+        raise ValueError(f"{name} must have shape (3,), got {arr.shape}")
+    return arr
 
 
-_KINEMATICS = None
+def _packed_pods(vehicle) -> np.ndarray:
+    """The packed pod table the compiled inverse kinematics reads, from a vehicle or its bound
+    :class:`~omni_vehicle.model.InverseKinematics` (which already holds it)."""
+    from omni_vehicle.model import InverseKinematics
+    from omni_vehicle.model._pack import pack_vehicle
+
+    if isinstance(vehicle, InverseKinematics):
+        return vehicle.packed_pods
+    return pack_vehicle(vehicle)[0]
 
 
 def limit_command(
@@ -113,6 +107,9 @@ def limit_command(
     max_angular_accel_radps2: float,
 ) -> LimitedCommand:
     """One control period: ramp, inverse kinematics at ``beta``, joint-limit scaling.
+
+    Compiled: :func:`omni_vehicle.control.kernels.limit_twist`, which the offline closed loop
+    runs too.
 
     Parameters
     ----------
@@ -131,31 +128,27 @@ def limit_command(
     Returns
     -------
     LimitedCommand
+
+    Raises
+    ------
+    ValueError
+        Wrong shapes, or a non-finite twist or ``beta``.
     """
-    InverseKinematics, inverse_kinematics = _kinematics()
-    twist, ramped = ramp_twist(
-        previous, target, dt_s, max_linear_accel_mps2, max_angular_accel_radps2
-    )
-    if isinstance(vehicle, InverseKinematics):
-        beta_dot, phi_dot = vehicle(twist, beta)
-    else:
-        beta_dot, phi_dot = inverse_kinematics(vehicle, twist, beta)
-    # max |.| over N joints: exact either way; Python's max over a short list is cheaper
-    peak_wheel = max(map(abs, phi_dot.tolist()))
-    peak_steer = max(map(abs, beta_dot.tolist()))
-    scale = 1.0
-    limiting = "acceleration" if ramped else "none"
-    if peak_wheel > max_wheel_speed_radps:
-        scale = max_wheel_speed_radps / peak_wheel
-        limiting = "wheel_speed"
-    if peak_steer * scale > max_steer_rate_radps:
-        scale = max_steer_rate_radps / peak_steer
-        limiting = "steer_rate"
-    if scale < 1.0:
-        twist = twist * scale
-        beta_dot = beta_dot * scale
-        phi_dot = phi_dot * scale
-    return LimitedCommand(twist, beta_dot, phi_dot, scale, limiting)
+    pp = _packed_pods(vehicle)
+    n = pp.shape[0]
+    beta = np.asarray(beta, dtype=np.float64)
+    if beta.shape != (n,):
+        raise ValueError(f"beta must have shape ({n},), got {beta.shape}")
+    previous, target = _twist3("previous", previous), _twist3("target", target)
+    twist, beta_dot, phi_dot = np.empty(3), np.empty(n), np.empty(n)
+    scale, limiting, ok = kernels.limit_twist(
+        pp, previous, target, beta, float(dt_s), float(max_linear_accel_mps2),
+        float(max_angular_accel_radps2), float(max_wheel_speed_radps),
+        float(max_steer_rate_radps), twist, beta_dot, phi_dot)
+    if not ok:
+        raise ValueError(f"twist_body and beta must be finite, got {twist!r} and {beta!r}")
+    return LimitedCommand(twist, beta_dot, phi_dot, float(scale),
+                          kernels.LIMITING_NAMES[limiting])
 
 
 def effective_limits(

@@ -15,7 +15,8 @@ index is valid only for the source file's modification time and size and numba's
 edited or reinstalled model, a new numba or an emptied cache directory all read as cold.
 
 The kernels checked are the model's entry kernels: every compiled function of
-``omni_vehicle.model`` that Python calls directly (``jit``; the ``ijit`` helpers are inlined into
+``omni_vehicle.model`` (and of the compiled control loop built on it, ``control.kernels`` and
+``study._loop``) that Python calls directly (``jit``; the ``ijit`` helpers are inlined into
 them and have no cache entries of their own). :func:`warm_up` runs every one of them once; a
 test checks that after it :func:`is_cached` is true, so a new kernel cannot be forgotten here.
 
@@ -41,6 +42,9 @@ KERNEL_MODULES = (
     "omni_vehicle.model.kinematics",
     "omni_vehicle.model.loads",
     "omni_vehicle.model.tire",
+    # the compiled control loop: the nodes' per-tick kernels and the offline closed loop
+    "omni_vehicle.control.kernels",
+    "omni_vehicle.study._loop",
 )
 
 #: Wall time of a cold compile of every kernel (:func:`warm_up` on an empty cache), rounded up.
@@ -113,8 +117,10 @@ def warm_up() -> float:
     Runs, on the default vehicle: one :class:`Simulator` step, one :class:`BatchSimulator` step
     (one thread), :class:`InverseKinematics`, :func:`inverse_kinematics`,
     :func:`forward_kinematics`, :func:`pod_frames`, :func:`~.angles.wrap_angle`,
-    :func:`wheel_loads`, :func:`tire_resistance`, :func:`solve_dynamics` and
-    :func:`reduced_dynamics`. With a warm cache this takes about a second (loading); cold, about
+    :func:`wheel_loads`, :func:`tire_resistance`, :func:`solve_dynamics`,
+    :func:`reduced_dynamics`, and the control loop's kernels through their Python API (a
+    world-frame scenario's twist and heading, the heading logic, the limiter) and a short
+    offline closed loop. With a warm cache this takes about a second (loading); cold, about
     :data:`COLD_COMPILE_S`.
     """
     t0 = time.perf_counter()
@@ -151,7 +157,37 @@ def warm_up() -> float:
     u = np.concatenate([twist, beta_dot, phi_dot])
     solve_dynamics(vehicle, zeros, u, zeros, zeros, np.zeros(3))
     reduced_dynamics(vehicle, zeros, twist, zeros, zeros, np.zeros(3))
+    _warm_control_loop(vehicle)
     return time.perf_counter() - t0
+
+
+def _warm_control_loop(vehicle) -> None:
+    """Every kernel of ``control.kernels`` and ``study._loop``, through the Python API."""
+    from omni_vehicle.control import ScenarioHeading, effective_limits, limit_command, ramp_twist
+    from omni_vehicle.control.heading import scenario_command
+    from omni_vehicle.control.kernels import odom_yaw
+    from omni_vehicle.scenario import Scenario
+    from omni_vehicle.study.runner import LoopConfig, run_closed_loop
+
+    scenario = Scenario.from_dict({"segments": [
+        {"duration_s": 0.05, "frame": "world", "twist": [0.1, 0.0, 0.1]},
+        {"duration_s": 0.05, "twist": [0.0, 0.1, 0.0], "blend_s": 0.02}]})
+    scenario.twist_body(0.06, 0.1)
+    scenario.heading(0.06)
+    scenario.segment_index(0.06)
+    scenario.target_path(0.05)  # the per-segment twist and yaw kernels
+    scenario_command(scenario, 0.01, 0.0)
+    headings = ScenarioHeading(scenario, "auto")
+    headings.on_odom(0.0, 0)
+    headings.start()
+    headings.heading(0.01, 0)
+    limits, _ = effective_limits(vehicle, max_wheel_speed_radps=0.0, max_steer_rate_radps=0.0,
+                                 max_linear_accel_mps2=1.0, max_angular_accel_radps2=1.0)
+    zeros = np.zeros(vehicle.n_pods)
+    limit_command(vehicle, np.zeros(3), np.array([0.1, 0.0, 0.0]), zeros, 0.01, **limits)
+    ramp_twist(np.zeros(3), np.array([0.1, 0.0, 0.0]), 0.01, 1.0, 1.0)
+    odom_yaw(0.1)
+    run_closed_loop(vehicle, scenario, loop=LoopConfig(hold_s=0.0))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -150,6 +150,11 @@ class InverseKinematics:
         self._pp, _ = pack_vehicle(vehicle)
         self(np.zeros(3), np.zeros(self.n_pods))  # compile (or load from the cache) now
 
+    @property
+    def packed_pods(self) -> np.ndarray:
+        """The vehicle's packed pod table, as the compiled kernels read it (read-only use)."""
+        return self._pp
+
     def __call__(self, twist_body, beta) -> tuple[np.ndarray, np.ndarray]:
         """``(beta_dot (N,), phi_dot (N,))`` for a (3,) body twist at (N,) steering angles.
 

@@ -287,6 +287,24 @@ class Simulator(_Base):
         if status:
             self._raise_status(status)
 
+    def kernel_arguments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """``(pp, vp, buf, dt_s)``: the arguments of the compiled ``_stepper.advance``.
+
+        For compiled loops that step this simulator themselves (the offline closed loop of
+        :mod:`omni_vehicle.study`): they advance ``buf`` in place, write setpoints at the
+        positions of ``_layout``, then report the steps taken with :meth:`count_steps` and a
+        non-zero status with :meth:`raise_status`.
+        """
+        return self._pp, self._vp, self._buf, self.dt_s
+
+    def count_steps(self, n: int) -> None:
+        """Add ``n`` steps taken by a compiled loop on :meth:`kernel_arguments` to ``t_s``."""
+        self._steps += self._check_n(n) if n else 0
+
+    def raise_status(self, status: int) -> None:
+        """Raise the error of a non-zero status of ``_stepper.advance`` (FloatingPointError)."""
+        self._raise_status(status)
+
     def step(self, n: int = 1) -> StepOutput:
         """Advance ``n`` fixed steps; return the outputs of the last one (at its start).
 

@@ -272,7 +272,13 @@ def internal_forces(
     stacked = f.reshape(k, 2 * n)
     g = ground_force_matrix(contact_m)
     net = np.einsum("kij,kj->ki", g, stacked)
-    moving = np.einsum("kij,kj->ki", np.linalg.pinv(g), net)  # G^+ (G F)
+    # G^+ (G F) = G^T (G G^T)^-1 (G F): G has full row rank (3) whenever two contact points
+    # differ, and a batched 3 x 3 solve is a fraction of a batched SVD (pinv)
+    try:
+        y = np.linalg.solve(np.einsum("kij,klj->kil", g, g), net[..., None])[..., 0]
+        moving = np.einsum("kji,kj->ki", g, y)
+    except np.linalg.LinAlgError:  # coincident contact points: the general pseudo-inverse
+        moving = np.einsum("kij,kj->ki", np.linalg.pinv(g), net)
     return (stacked - moving).reshape(k, n, 2)
 
 

@@ -5,7 +5,10 @@ nodes in lockstep, from the same code: the heading and command logic of the ``ma
 (:mod:`omni_vehicle.control.heading`), the ``kinematics`` node's twist limiter and inverse
 kinematics at its rate (:mod:`omni_vehicle.control.limiter`,
 :class:`omni_vehicle.model.InverseKinematics`), and the plant's controllers and dynamics at
-``dt_s`` (:class:`omni_vehicle.model.Simulator`). The timing is the demo's lockstep sequence:
+``dt_s`` (:class:`omni_vehicle.model.Simulator`). The per-tick logic is compiled
+(:mod:`omni_vehicle.control.kernels`, which the nodes call through that Python API), and the
+whole run is one compiled call (:mod:`._loop`) that steps the model and calls those kernels
+every period. The timing is the demo's lockstep sequence:
 
 - sim time advances in control periods of ``1 / rate_hz`` (a whole number of steps); the first
   period runs on zero setpoints (a sim-time timer cannot fire at t = 0);
@@ -34,8 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from omni_vehicle.control.heading import ScenarioHeading, scenario_command
-from omni_vehicle.control.limiter import effective_limits, limit_command
+from omni_vehicle.control.heading import ScenarioHeading
+from omni_vehicle.control.limiter import effective_limits
 from omni_vehicle.interfaces import TRACTION_ROW_FIELDS, joint_names
 
 #: Keys of the report summary that describe the run's sizing (what the runner reproduces; the
@@ -212,19 +215,6 @@ class ClosedLoopResult:
         return {k: s[k] for k in SIZING_KEYS}
 
 
-def odom_yaw(theta: float) -> float:
-    """The yaw a reader gets back from the plant's odometry quaternion for heading ``theta``.
-
-    The plant writes (0, 0, sin(theta / 2), cos(theta / 2))
-    (:func:`omni_vehicle.ros.conversions.odometry_blocks`) and the readers take the yaw of that
-    quaternion (``conversions._yaw``); the same two formulas here, so the offline loop sees the
-    same rounding as the nodes.
-    """
-    half = 0.5 * theta
-    qz, qw = math.sin(half), math.cos(half)
-    return math.atan2(2.0 * (qw * qz), 1.0 - 2.0 * (qz * qz))
-
-
 def run_closed_loop(
     vehicle,
     scenario,
@@ -258,11 +248,12 @@ def run_closed_loop(
     FloatingPointError
         If the model diverges.
     """
-    from omni_vehicle.model import InverseKinematics, Simulator
+    from omni_vehicle.model import Simulator
+
+    from ._loop import STATUS_RECORD_FULL, closed_loop, record_rows
 
     loop = LoopConfig() if loop is None else loop
     sim = Simulator(vehicle, dt_s=loop.dt_s, controller=controller, **(simulator or {}))
-    ik = InverseKinematics(vehicle)
     limits, _ = effective_limits(
         vehicle,
         max_wheel_speed_radps=loop.max_wheel_speed_radps,
@@ -274,61 +265,36 @@ def run_closed_loop(
     n = vehicle.n_pods
     steps = loop.steps_per_period
     period_ns = steps * int(round(loop.dt_s * 1e9))
-    period_s = 1.0 / loop.rate_hz
-    hold_s = loop.hold_s
     nf = len(TRACTION_ROW_FIELDS)
     # the maneuver's first running tick is the first period end (scenario time 0 there)
     t0_ns = period_ns
-    end_s = scenario.duration_s + hold_s
-    # per period, a reference to the fresh arrays the model hands out (no copies, no numpy
-    # element writes); stacked once after the loop
-    beta_l, phi_l, u_l, pose_l, yaw_l, tab_l, cmd_l, lim_l = ([] for _ in range(8))
+    end_s = scenario.duration_s + loop.hold_s
+    kmax = int(math.ceil(end_s * 1e9 / period_ns)) + 3
+    beta = np.empty((kmax, n))
+    phi = np.empty((kmax, n))
+    u = np.empty((kmax, 3 + 2 * n))
+    pose = np.empty((kmax, 3))
+    table = np.empty((kmax, n, nf + 2))
+    cmd = np.empty((kmax, 3))
+    lim = np.empty((kmax, 3))
     zeros = np.zeros(n)
-    sim.set_setpoints(zeros, zeros)
-    previous = np.zeros(3)
-    target = (0.0, 0.0, 0.0)
-    duration_s = scenario.duration_s
-    step, set_setpoints = sim.step, sim.set_setpoints
-    t_ns = 0
-    while True:
-        out = step(steps)  # the period [t, t + period) on the setpoints computed at t
-        t_ns += period_ns
-        state = sim.state
-        # the plant's outputs for t (joint_states carries the model's beta, in (-pi, pi])
-        beta = state.beta
-        pose = state.pose_world
-        yaw = odom_yaw(float(pose[2]))
-        beta_l.append(beta)
-        phi_l.append(state.phi)
-        u_l.append(state.u)
-        pose_l.append(pose)
-        yaw_l.append(yaw)
-        tab_l.append(out.table(RECORDED_FIELDS))
-        # the maneuver's tick at t: odometry of t received first, then the command
-        headings.on_odom(yaw, t_ns)
-        if t_ns == t0_ns:
-            headings.start()
-        t_s = (t_ns - t0_ns) * 1e-9
-        if 0.0 <= t_s < duration_s:
-            theta, _ = headings.heading(t_s, t_ns)
-            cmd = scenario_command(scenario, t_s, theta)
-        else:
-            cmd = (0.0, 0.0, 0.0)
-        cmd_l.append(cmd)
-        # the kinematics tick at t: the command it holds (the maneuver's of the previous tick),
-        # limited against last period's twist at beta(t)
-        lim = limit_command(ik, previous, target, beta, period_s, **limits)
-        target = cmd
-        previous = lim.twist_body
-        lim_l.append(previous)
-        if t_s >= end_s:
-            break
-        set_setpoints(lim.beta_dot, lim.phi_dot)
-    k = len(yaw_l)
+    sim.set_setpoints(zeros, zeros)  # velocity mode; the first period runs on zero setpoints
+    tab, shape, duration = scenario.packed
+    hs, hstamp = headings.state
+    pp, vp, buf, dt = sim.kernel_arguments()
+    status, k = closed_loop(
+        pp, vp, buf, dt, steps, period_ns, t0_ns, end_s, 1.0 / loop.rate_hz,
+        tab, shape, duration, hs, hstamp, headings.uses_odom, headings.source == "odom",
+        headings.odom_timeout_ns,
+        np.array([limits["max_linear_accel_mps2"], limits["max_angular_accel_radps2"],
+                  limits["max_wheel_speed_radps"], limits["max_steer_rate_radps"]]),
+        record_rows(RECORDED_FIELDS), beta, phi, u, pose, table, cmd, lim)
+    sim.count_steps(k * steps)
+    if status == STATUS_RECORD_FULL:  # pragma: no cover - kmax covers every period
+        raise RuntimeError(f"closed loop ran past its {kmax} recorded periods")
+    if status:
+        sim.raise_status(int(status))
     stamp = np.arange(1, k + 1, dtype=np.int64) * period_ns
-    pose_a = np.array(pose_l, dtype=float).reshape(k, 3)
-    pose_a[:, 2] = yaw_l
-    tab_a = np.array(tab_l, dtype=float).reshape(k, n, nf + 2)
     # traction has no header: logged at the last /clock the recorder saw (one period earlier;
     # the first sample is held until the recorder's first /clock)
     tr_log = stamp - period_ns
@@ -336,15 +302,15 @@ def run_closed_loop(
     return ClosedLoopResult(
         vehicle=vehicle,
         stamp_ns=stamp,
-        beta=np.array(beta_l, dtype=float).reshape(k, n),
-        phi=np.array(phi_l, dtype=float).reshape(k, n),
-        u=np.array(u_l, dtype=float).reshape(k, 3 + 2 * n),
-        pose_world=pose_a,
-        tau_steer=tab_a[:, :, nf].copy(),
-        tau_wheel=tab_a[:, :, nf + 1].copy(),
-        traction=tab_a[:, :, :nf].copy(),
+        beta=beta[:k].copy(),
+        phi=phi[:k].copy(),
+        u=u[:k].copy(),
+        pose_world=pose[:k].copy(),
+        tau_steer=table[:k, :, nf].copy(),
+        tau_wheel=table[:k, :, nf + 1].copy(),
+        traction=table[:k, :, :nf].copy(),
         traction_log_ns=tr_log,
         cmd_ns=stamp.copy(),
-        cmd_twist=np.array(cmd_l, dtype=float).reshape(k, 3),
-        limited_twist=np.array(lim_l, dtype=float).reshape(k, 3),
+        cmd_twist=cmd[:k].copy(),
+        limited_twist=lim[:k].copy(),
     )

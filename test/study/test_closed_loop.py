@@ -97,7 +97,7 @@ def test_scenario_heading_uses_fresh_odom_and_falls_back_to_open_loop():
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_limiter_on_floats_is_bit_identical_to_the_array_formula(seed):
-    """The per-period limiter runs on Python floats: the same bits as the (3,)-array formula."""
+    """The compiled limiter (``control.kernels``) gives the same bits as the (3,)-array formula."""
     from omni_vehicle.control.limiter import limit_command, ramp_twist
     from omni_vehicle.model import InverseKinematics, inverse_kinematics
 
@@ -134,3 +134,92 @@ def test_limiter_on_floats_is_bit_identical_to_the_array_formula(seed):
             want_twist = want
         assert np.array_equal(cmd.twist_body, want_twist)
         assert np.array_equal(cmd.beta_dot, bd) and np.array_equal(cmd.phi_dot, pd)
+
+
+def _per_tick_reference(vehicle, scenario, loop):
+    """The closed loop written out with the per-tick Python API the nodes call (the sequence of
+    the runner's docstring): maneuver tick, kinematics tick, ``Simulator.step``."""
+    from omni_vehicle.control.heading import scenario_command
+    from omni_vehicle.control.kernels import odom_yaw
+    from omni_vehicle.control.limiter import limit_command
+    from omni_vehicle.model import InverseKinematics, Simulator
+    from omni_vehicle.study.runner import RECORDED_FIELDS
+
+    sim = Simulator(vehicle, dt_s=loop.dt_s)
+    ik = InverseKinematics(vehicle)
+    limits, _ = effective_limits(
+        vehicle, max_wheel_speed_radps=loop.max_wheel_speed_radps,
+        max_steer_rate_radps=loop.max_steer_rate_radps,
+        max_linear_accel_mps2=loop.max_linear_accel_mps2,
+        max_angular_accel_radps2=loop.max_angular_accel_radps2)
+    headings = ScenarioHeading(scenario, loop.heading_source, int(loop.odom_timeout_s * 1e9))
+    steps = loop.steps_per_period
+    period_ns = steps * int(round(loop.dt_s * 1e9))
+    zeros = np.zeros(vehicle.n_pods)
+    sim.set_setpoints(zeros, zeros)
+    previous, target = np.zeros(3), (0.0, 0.0, 0.0)
+    rec = {k: [] for k in ("beta", "phi", "u", "pose", "table", "cmd", "lim")}
+    t_ns = 0
+    while True:
+        out = sim.step(steps)
+        t_ns += period_ns
+        state = sim.state
+        yaw = odom_yaw(float(state.pose_world[2]))
+        rec["beta"].append(state.beta)
+        rec["phi"].append(state.phi)
+        rec["u"].append(state.u)
+        rec["pose"].append([state.pose_world[0], state.pose_world[1], yaw])
+        rec["table"].append(out.table(RECORDED_FIELDS))
+        headings.on_odom(yaw, t_ns)
+        if t_ns == period_ns:
+            headings.start()
+        t_s = (t_ns - period_ns) * 1e-9
+        cmd = (0.0, 0.0, 0.0)
+        if 0.0 <= t_s < scenario.duration_s:
+            theta, _ = headings.heading(t_s, t_ns)
+            cmd = scenario_command(scenario, t_s, theta)
+        rec["cmd"].append(cmd)
+        lim = limit_command(ik, previous, target, state.beta, 1.0 / loop.rate_hz, **limits)
+        target, previous = cmd, lim.twist_body
+        rec["lim"].append(previous)
+        if t_s >= scenario.duration_s + loop.hold_s:
+            return {k: np.array(v, dtype=float) for k, v in rec.items()}
+        sim.set_setpoints(lim.beta_dot, lim.phi_dot)
+
+
+@pytest.mark.parametrize("heading_source", ["auto", "open_loop"])
+def test_compiled_loop_is_the_per_tick_api_bit_for_bit(heading_source):
+    """The compiled closed loop runs the nodes' per-tick kernels in the documented order: every
+    recorded series equals the same loop written with the Python API, bit for bit (a world-frame
+    manoeuvre with blends, rotation and a joint-limited swing of the pods)."""
+    vehicle = Vehicle.default()
+    scenario = Scenario.from_dict({"blend_shape": "cosine", "segments": [
+        {"duration_s": 1.0, "frame": "world", "twist": [0.3, 0.2, 0.0], "blend_s": 0.5},
+        {"duration_s": 1.0, "frame": "world", "twist": [0.0, 0.4, 0.3], "blend_s": 0.4},
+        {"duration_s": 0.6, "twist": [-0.4, 0.0, 0.0]}]})
+    loop = LoopConfig(heading_source=heading_source, max_linear_accel_mps2=5.0,
+                      max_steer_rate_radps=0.5)
+    got = run_closed_loop(vehicle, scenario, loop=loop)
+    want = _per_tick_reference(vehicle, scenario, loop)
+    nf = got.traction.shape[2]
+    assert want["beta"].shape[0] == got.beta.shape[0] == 311  # (2.6 s + 0.5 s hold) x 100 Hz + 1
+    np.testing.assert_array_equal(got.beta, want["beta"])
+    np.testing.assert_array_equal(got.phi, want["phi"])
+    np.testing.assert_array_equal(got.u, want["u"])
+    np.testing.assert_array_equal(got.pose_world, want["pose"])
+    np.testing.assert_array_equal(got.traction, want["table"][:, :, :nf])
+    np.testing.assert_array_equal(got.tau_steer, want["table"][:, :, nf])
+    np.testing.assert_array_equal(got.tau_wheel, want["table"][:, :, nf + 1])
+    np.testing.assert_array_equal(got.cmd_twist, want["cmd"])
+    np.testing.assert_array_equal(got.limited_twist, want["lim"])
+    assert np.abs(got.limited_twist).max() > 0.05  # the vehicle moved
+    assert np.abs(got.cmd_twist - got.limited_twist).max() > 0.01  # and the limiter acted
+
+
+def test_compiled_loop_raises_the_models_error_when_it_diverges():
+    """A non-finite state stops the compiled loop with the model's FloatingPointError, as
+    ``Simulator.step`` does (the model's own divergence case: a 1e150 twist at 0.1 s steps)."""
+    short = Scenario.from_dict({"segments": [{"duration_s": 0.5, "twist": [0.3, 0.0, 0.0]}]})
+    with pytest.raises(FloatingPointError, match="non-finite"):
+        run_closed_loop(Vehicle.default(), short, loop=LoopConfig(rate_hz=10.0, dt_s=0.1),
+                        simulator={"initial_twist_body": (1e150, 0.0, 1e150)})
