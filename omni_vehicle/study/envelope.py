@@ -265,12 +265,16 @@ def _rest_markdown(env: dict, lines: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def preload_plotting() -> None:
+    """Import what :func:`write_figures` draws with (about a second), e.g. in a thread while
+    the cases run."""
+    import matplotlib.backends.backend_agg  # noqa: F401
+    import matplotlib.figure  # noqa: F401
+
+
 def write_figures(study, rows: list[dict], out: Path) -> dict[str, Path]:
     """Torques against each varied parameter, grid heatmaps, the traction margin."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # the object API: no pyplot, no global figure state
 
     ok = [r for r in rows if r["status"] == "ok"]
     figs: dict[str, Path] = {}
@@ -280,7 +284,8 @@ def write_figures(study, rows: list[dict], out: Path) -> dict[str, Path]:
     fig_dir.mkdir(exist_ok=True)
     scen = list(study.scenarios)
     for i, path in enumerate(study.varied_paths):
-        fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+        fig = Figure(figsize=(10, 4))
+        axes = fig.subplots(1, 2)
         vals = [r[path] for r in ok]
         x = _numeric_levels(vals)
         labels = None
@@ -301,7 +306,6 @@ def write_figures(study, rows: list[dict], out: Path) -> dict[str, Path]:
         fig.tight_layout()
         name = f"torque_vs_{i}_{_safe(path)}.png"
         fig.savefig(fig_dir / name, dpi=90)
-        plt.close(fig)
         figs[name] = fig_dir / name
     grid = [a for a in study.axes if not a.is_range]
     for a in range(len(grid)):
@@ -309,7 +313,8 @@ def write_figures(study, rows: list[dict], out: Path) -> dict[str, Path]:
             pa, pb = grid[a].path, grid[b].path
             la = [_label(v) for v in grid[a].values]
             lb = [_label(v) for v in grid[b].values]
-            fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+            fig = Figure(figsize=(11, 4))
+            axes = fig.subplots(1, 2)
             for ax, col in ((axes[0], "wheel_peak_torque_Nm"), (axes[1], "min_traction_margin")):
                 m = np.full((len(lb), len(la)), np.nan)
                 for r in ok:
@@ -335,9 +340,9 @@ def write_figures(study, rows: list[dict], out: Path) -> dict[str, Path]:
             fig.tight_layout()
             name = f"heatmap_{a}_{b}_{_safe(pa)}__{_safe(pb)}.png"
             fig.savefig(fig_dir / name, dpi=90)
-            plt.close(fig)
             figs[name] = fig_dir / name
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig = Figure(figsize=(8, 4))
+    ax = fig.subplots()
     for s in scen:
         sel = [r for r in ok if r["scenario"] == s]
         ax.plot([r["case_id"] for r in sel],
@@ -350,7 +355,6 @@ def write_figures(study, rows: list[dict], out: Path) -> dict[str, Path]:
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
     fig.savefig(fig_dir / "traction_margin.png", dpi=90)
-    plt.close(fig)
     figs["traction_margin.png"] = fig_dir / "traction_margin.png"
     return figs
 

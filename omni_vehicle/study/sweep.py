@@ -23,6 +23,7 @@ import io
 import json
 import math
 import os
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -223,6 +224,12 @@ def run_sweep(
                 store(k, evaluate(payload, batches[k]))
         elif todo:
             from dask.distributed import Client, as_completed
+
+            if report:  # the figures' imports, while this process only waits for results
+                from omni_vehicle.study.envelope import preload_plotting
+
+                threading.Thread(target=preload_plotting, name="preload-plotting",
+                                 daemon=True).start()
 
             cluster = None
             if scheduler is None:
