@@ -268,18 +268,24 @@ def internal_forces(
         F_int per pod in body axes, N: zero net force and zero net moment about O.
     """
     f = lambda_roll[..., None] * heading + lambda_lat[..., None] * normal  # (K, N, 2)
-    k, n, _ = f.shape
-    stacked = f.reshape(k, 2 * n)
-    g = ground_force_matrix(contact_m)
-    net = np.einsum("kij,kj->ki", g, stacked)
-    # G^+ (G F) = G^T (G G^T)^-1 (G F): G has full row rank (3) whenever two contact points
-    # differ, and a batched 3 x 3 solve is a fraction of a batched SVD (pinv)
-    try:
-        y = np.linalg.solve(np.einsum("kij,klj->kil", g, g), net[..., None])[..., 0]
-        moving = np.einsum("kji,kj->ki", g, y)
-    except np.linalg.LinAlgError:  # coincident contact points: the general pseudo-inverse
-        moving = np.einsum("kij,kj->ki", np.linalg.pinv(g), net)
-    return (stacked - moving).reshape(k, n, 2)
+    n = f.shape[1]
+    px, py = contact_m[..., 0], contact_m[..., 1]
+    fx, fy = f[..., 0], f[..., 1]
+    # G F (net force and moment at O), then G^+ G F = G^T y with (G G^T) y = G F. G G^T is
+    # [[N, 0, a], [0, N, b], [a, b, c]] with a = -sum p_y, b = sum p_x, c = sum |p|^2; its
+    # Schur complement c - (a^2 + b^2) / N = sum |p_i - mean p|^2 is > 0 unless all contact
+    # points coincide, so the 3 x 3 solve is closed form (G has full row rank).
+    r0, r1 = fx.sum(axis=1), fy.sum(axis=1)
+    r2 = (px * fy - py * fx).sum(axis=1)
+    a, b = -py.sum(axis=1), px.sum(axis=1)
+    c = (px * px + py * py).sum(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        y2 = (r2 - (a * r0 + b * r1) / n) / (c - (a * a + b * b) / n)
+    y2 = np.where(np.isfinite(y2), y2, 0.0)  # coincident contacts: no moment can be taken
+    y0, y1 = (r0 - a * y2) / n, (r1 - b * y2) / n
+    moving_x = y0[:, None] - py * y2[:, None]
+    moving_y = y1[:, None] + px * y2[:, None]
+    return np.stack([fx - moving_x, fy - moving_y], axis=-1)
 
 
 def beta_at(js: JointSeries, t_s: np.ndarray, n_pods: int) -> np.ndarray | None:

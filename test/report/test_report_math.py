@@ -60,6 +60,10 @@ def test_internal_forces_have_zero_net_wrench_and_pure_net_forces_have_none():
     f_int = internal_forces(h, nrm, p, lr, ll)
     g = ground_force_matrix(p)
     np.testing.assert_allclose(np.einsum("kij,kj->ki", g, f_int.reshape(k, 2 * n)), 0, atol=1e-8)
+    # the closed-form 3 x 3 solve is the pseudo-inverse split F - G^+ G F
+    stacked = (lr[..., None] * h + ll[..., None] * nrm).reshape(k, 2 * n)
+    via_pinv = stacked - np.einsum("kij,kjl,kl->ki", np.linalg.pinv(g), g, stacked)
+    np.testing.assert_allclose(f_int.reshape(k, 2 * n), via_pinv, rtol=1e-9, atol=1e-7)
     # forces in the row space of G (what a net wrench needs, minimum norm) are not internal
     c = rng.normal(0, 100, (k, 3))
     f_net = np.einsum("kji,kj->ki", g, c).reshape(k, n, 2)
