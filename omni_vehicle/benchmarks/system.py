@@ -134,7 +134,8 @@ def flood(namespace: str, flood_id: int, rate_hz: float, duration_s: float, swit
         while result["published"] < target:
             ex.spin_once(timeout_sec=0.01)
         result["t_end"] = time.time()
-        result["acked"] = bool(pub.wait_for_all_acked(Duration(seconds=10.0)))
+        # generous: a CPU-starved subscriber (2 cores, 6 processes) may take seconds to catch up
+        result["acked"] = bool(pub.wait_for_all_acked(Duration(seconds=30.0)))
         return result
     finally:
         ex.remove_node(node)
