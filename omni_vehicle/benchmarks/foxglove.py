@@ -76,6 +76,8 @@ class _Client:
                 time.sleep(0.2)  # the bridge process is still starting (not a test)
         self.frames = 0
         self.bytes = 0
+        self.by_topic: dict[str, int] = {}
+        self._topics: dict[int, str] = {}  # subscription id -> topic
         self._next_sub = 1
         self._thread = threading.Thread(target=self._read, daemon=True)
         self._thread.start()
@@ -89,10 +91,13 @@ class _Client:
                         subs = []
                         for ch in op["channels"]:
                             subs.append({"id": self._next_sub, "channelId": ch["id"]})
+                            self._topics[self._next_sub] = ch["topic"].rsplit("/", 1)[-1]
                             self._next_sub += 1
                         self.ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
                 elif message[0] == 0x01:
-                    struct.unpack_from("<IQ", message, 1)
+                    sub, _ = struct.unpack_from("<IQ", message, 1)
+                    topic = self._topics.get(sub, "?")
+                    self.by_topic[topic] = self.by_topic.get(topic, 0) + 1
                     self.frames += 1
                     self.bytes += len(message)
         except Exception:  # noqa: BLE001 - closed at the end of the window
@@ -181,9 +186,12 @@ def bench_results(window_s: float = 10.0, warmup_s: float = 4.0) -> dict:
         bridge = start("foxglove", port=port)
         client = _Client(port)
         spin(warmup_s)
-        f0, b0 = client.frames, client.bytes
+        f0, b0, by0 = client.frames, client.bytes, dict(client.by_topic)
         window("with_bridge", bridge.pid)
         results["with_bridge_client_frames_per_s"] = round((client.frames - f0) / window_s, 1)
+        results["with_bridge_client_frames_per_s_by_topic"] = {
+            topic: round((n - by0.get(topic, 0)) / window_s, 1)
+            for topic, n in sorted(client.by_topic.items())}
         results["with_bridge_client_kB_per_s"] = round((client.bytes - b0) / window_s / 1e3, 1)
         client.close()
         client = None

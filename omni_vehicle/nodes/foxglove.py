@@ -14,6 +14,11 @@ the Foxglove app connects to ``ws://localhost:8765`` without a ROS install. It b
 - ``/scene`` as ``foxglove.SceneUpdate``: the marker scene of :mod:`omni_vehicle.viz.scene` from
   ``odom``, ``joint_states``, ``traction`` and ``cmd_vel`` at ``scene_rate_hz``.
 
+Both are written as protobuf bytes by :mod:`omni_vehicle.foxglove.messages` (the bytes the SDK's
+``encode()`` gives, without its message objects) and logged on plain channels that advertise
+the SDK's own ``foxglove.FrameTransforms`` / ``foxglove.SceneUpdate`` schemas, so a client sees
+exactly the channels of the SDK's typed ones.
+
 Security: it binds ``host`` (127.0.0.1 by default; another address gets a WARN, since anyone who
 reaches the port sees the data). Clients can neither publish, call services nor set
 parameters, unless ``allow_teleop:=true``: then the server advertises ``clientPublish`` and
@@ -28,9 +33,11 @@ bridge. The rules live in :class:`omni_vehicle.foxglove.teleop.TeleopGate`.
 
 Cost per message: like foxglove_bridge, every subscribed topic (``/clock`` included) is
 forwarded at its full rate, nothing decimated. The ROS subscriptions belong to a second node that
-no executor spins (``<name>_sources``); a 50 Hz timer takes all their queued messages at once
-and logs the CDR bytes on the SDK channels, stamped with the time DDS received them. The topics
-the frames and the scene are drawn from only keep their latest bytes
+no executor spins (``<name>_sources``). The bridge has one timer, at ``tf_rate_hz`` but at least
+20 Hz (:mod:`omni_vehicle.foxglove.pacing`): each tick takes all queued messages at once and logs
+the CDR bytes on the SDK channels, stamped with the time DDS received them, then draws ``/tf``,
+and ``/scene`` and the subscription check when they are due. The topics the frames and the scene
+are drawn from only keep their latest bytes
 (:class:`omni_vehicle.foxglove.latest.LatestMessages`), decoded at ``tf_rate_hz`` /
 ``scene_rate_hz``, not per message.
 """
@@ -49,9 +56,10 @@ from omni_vehicle.bag.schema import canonical_type_name, schema_text
 from omni_vehicle.foxglove.latest import DRAWN_FROM, KEPT, LatestMessages
 from omni_vehicle.foxglove.messages import (
     FrameTransformsBuilder,
-    SceneUpdateBuilder,
+    SceneUpdateEncoder,
     scene_update,
 )
+from omni_vehicle.foxglove.pacing import Every, tick_rate_hz
 from omni_vehicle.foxglove.teleop import (
     TELEOP_SCHEMAS,
     TELEOP_TOPIC,
@@ -94,10 +102,10 @@ DEFAULT_TOPICS: dict[str, str] = {
 }
 assert set(SUITE_TOPICS) <= set(DEFAULT_TOPICS)
 
-#: Rate at which the queued ROS messages are taken and forwarded (wall time), Hz.
-DRAIN_RATE_HZ = 50.0
 #: Queue of each bridged subscription: 1 s of a 100 Hz topic, 0.1 s of a 1 kHz /clock.
 DRAIN_QOS_DEPTH = 100
+#: Period of the check which ROS topics a client needs (wall time), s.
+RECONCILE_PERIOD_S = 0.2
 _UTIL = TRACTION_ROW_FIELDS.index("traction_utilization")
 _ROLL = TRACTION_ROW_FIELDS.index("lambda_roll_N")
 _LAT = TRACTION_ROW_FIELDS.index("lambda_lat_N")
@@ -136,7 +144,8 @@ class FoxgloveConfig:
     tf_rate_hz: float = ros_param(
         30.0,
         "Rate of the /tf FrameTransforms (wall time), from the latest odom and joint_states, "
-        "built only while a client subscribes; Foxglove interpolates between them.",
+        "built only while a client subscribes; Foxglove interpolates between them. Also the "
+        "rate at which queued ROS messages are forwarded (at least 20 Hz).",
         unit="Hz",
         low=0.1,
         high=1000.0,
@@ -214,7 +223,7 @@ class FoxgloveBridge(Node):
 
     def _setup(self, topics: dict[str, str]) -> None:
         import foxglove
-        from foxglove.channels import FrameTransformsChannel, SceneUpdateChannel
+        from foxglove.messages import FrameTransforms, SceneUpdate
         from foxglove.websocket import Capability
 
         from omni_vehicle.ros.msgtypes import import_message_type
@@ -232,7 +241,7 @@ class FoxgloveBridge(Node):
         # decoded at the frames' and the scene's rates, not per message
         self._latest = LatestMessages(self._vehicle.n_pods, on_error=self._warnings.warn)
         self._path = CommandedPath()
-        self._scene = SceneUpdateBuilder()
+        self._scene = SceneUpdateEncoder()
 
         self._fox_context = foxglove.Context()
         self._channels = {}
@@ -258,8 +267,13 @@ class FoxgloveBridge(Node):
             qos = LATCHED_QOS if topic == "robot_description" else QoSProfile(
                 depth=DRAIN_QOS_DEPTH)
             self._sources[topic] = (cls, qos)
-        self._tf_channel = FrameTransformsChannel("/tf", context=self._fox_context)
-        self._scene_channel = SceneUpdateChannel("/scene", context=self._fox_context)
+        # Plain channels with the typed channels' schemas: the bytes are written by messages.py.
+        self._tf_channel = foxglove.Channel(
+            "/tf", schema=FrameTransforms.get_schema(), message_encoding="protobuf",
+            context=self._fox_context)
+        self._scene_channel = foxglove.Channel(
+            "/scene", schema=SceneUpdate.get_schema(), message_encoding="protobuf",
+            context=self._fox_context)
         self._frames = FrameTransformsBuilder(
             self._vehicle, static_transforms(self._vehicle, cfg.base_frame_id),
             odom_frame=cfg.odom_frame_id, base_frame=cfg.base_frame_id)
@@ -294,10 +308,12 @@ class FoxgloveBridge(Node):
         except Exception as exc:  # noqa: BLE001 - the SDK raises RuntimeError and others
             raise ConfigError(f"cannot start the WebSocket server on {cfg.host}:{cfg.port}: "
                               f"{exc} (is the port in use? set port)") from None
-        self.create_timer(1.0 / cfg.scene_rate_hz, self._on_scene_timer)
-        self.create_timer(0.2, self._reconcile)
-        self.create_timer(1.0 / DRAIN_RATE_HZ, self._drain)
-        self.create_timer(1.0 / cfg.tf_rate_hz, self._publish_tf)
+        # One timer (one wake-up per tick, the drained messages and the frames sent together).
+        tick_hz = tick_rate_hz(cfg.tf_rate_hz)
+        self._tf_due = Every(cfg.tf_rate_hz, tick_hz)
+        self._scene_due = Every(cfg.scene_rate_hz, tick_hz)
+        self._reconcile_due = Every(1.0 / RECONCILE_PERIOD_S, tick_hz)
+        self.create_timer(1.0 / tick_hz, self._tick)
         self.get_logger().info(
             f"Foxglove WebSocket server on ws://{cfg.host}:{self._server.port} "
             f"({len(self._channels)} topics, /tf, /scene; teleop "
@@ -337,6 +353,16 @@ class FoxgloveBridge(Node):
         return set(self._ros_subs)
 
     # ------------------------------------------------------------------------------ ROS side
+    def _tick(self) -> None:
+        """The bridge's one timer: forward the queued messages, then what is due."""
+        if self._reconcile_due.due():
+            self._reconcile()
+        self._drain()
+        if self._tf_due.due():
+            self._publish_tf()
+        if self._scene_due.due():
+            self._on_scene_timer()
+
     def _needed(self) -> set[str]:
         with self._lock:
             wanted = {t for t, n in self._subscribed.items() if n > 0}
@@ -376,15 +402,15 @@ class FoxgloveBridge(Node):
         The executor's per-message dispatch (an event, then a Python call per message, about
         600 a second with everything subscribed) was most of the bridge's CPU; one timer
         taking the plant's whole period at once costs a fraction. Nothing is dropped within
-        the queue depth; a message waits at most one drain period (20 ms).
+        the queue depth; a message waits at most one tick (1 / tf_rate_hz, at most 50 ms).
         """
         now = self._sim_now
-        for sub, log, keep in list(self._ros_subs.values()):
+        for sub, log, keep in self._ros_subs.values():
             take, cls = sub.handle.take_message, sub.msg_type
             while (taken := take(cls, True)) is not None:
-                data, info = taken
+                data = taken[0]
                 if log is not None:
-                    log(data, now().nanoseconds if now else info["received_timestamp"] or None)
+                    log(data, now().nanoseconds if now else taken[1]["received_timestamp"] or None)
                 if keep is not None:
                     keep(data)
 
@@ -403,7 +429,7 @@ class FoxgloveBridge(Node):
         pose, joints = self._latest.pose(), self._latest.joints()
         if pose is None or joints is None:
             return
-        self._tf_channel.log(self._frames.build(pose, *joints))
+        self._tf_channel.log(self._frames.encode(pose, *joints))
 
     def _on_scene_timer(self) -> None:
         if not self._scene_channel.has_sinks():
@@ -422,7 +448,7 @@ class FoxgloveBridge(Node):
             self._vehicle, pose, joints[0], table[:, _ROLL], table[:, _LAT],
             table[:, _UTIL], sliding=sliding,
             path_xy=self._path.points(self.get_clock().now().nanoseconds * 1e-9))
-        self._scene_channel.log(self._scene.build(markers, self._config.odom_frame_id))
+        self._scene_channel.log(self._scene.encode(markers, self._config.odom_frame_id))
 
     # ------------------------------------------------------------------------------ clients
     def _on_client_subscription(self, topic: str, delta: int) -> None:
