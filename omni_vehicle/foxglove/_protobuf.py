@@ -7,7 +7,8 @@ encodes them again; these functions write the same bytes directly. They follow t
 SDK uses (prost, proto3): fields in field-number order, a scalar equal to its default (0.0,
 -0.0, 0, '', false) left out, a sub-message that is set always written (even when empty), and
 lengths as varints. The tests compare them with the SDK's own ``encode()`` byte for byte,
-including the zeros that are left out.
+including the zeros that are left out. A message whose structure repeats is then filled into a
+:class:`DoublesTemplate` (one numpy copy of its doubles) rather than written field by field.
 
 Field numbers are those of the ``foxglove`` schemas (``foxglove/schemas`` on GitHub):
 ``Vector3``/``Point3`` x, y, z = 1, 2, 3; ``Quaternion`` x, y, z, w = 1..4; ``Color`` r, g, b, a =
@@ -98,14 +99,19 @@ _POINT = struct.Struct("<BdBdBd")  # x, y, z with their keys (27 bytes)
 _POINT_SIZE = 29
 
 
+_POINT_ROWS: dict[int, np.ndarray] = {}
+
+
 def _point_template(field: int) -> np.ndarray:
-    row = np.zeros(_POINT_SIZE, dtype=np.uint8)
-    row[[0, 1, 2, 11, 20]] = ((field << 3) | 2, 27, 0x09, 0x11, 0x19)
+    row = _POINT_ROWS.get(field)
+    if row is None:
+        row = _POINT_ROWS[field] = np.zeros(_POINT_SIZE, dtype=np.uint8)
+        row[[0, 1, 2, 11, 20]] = ((field << 3) | 2, 27, 0x09, 0x11, 0x19)
     return row
 
 
 #: Strips of at most this many points are written point by point.
-_FEW_POINTS = 16
+FEW_POINTS = 16
 
 
 def points(field: int, xyz: np.ndarray) -> bytes:
@@ -115,7 +121,7 @@ def points(field: int, xyz: np.ndarray) -> bytes:
     go, the others (a path starting at the origin) one by one.
     """
     xyz = np.asarray(xyz, dtype=float).reshape(-1, 3)
-    if len(xyz) <= _FEW_POINTS:  # numpy's fixed cost is more than a few points one by one
+    if len(xyz) <= FEW_POINTS:  # numpy's fixed cost is more than a few points one by one
         head, pack = _SUB_KEYS[field] + b"\x1b", _POINT.pack
         return b"".join([head + pack(0x09, x, 0x11, y, 0x19, z) if x and y and z
                          else sub(field, doubles((x, y, z))) for x, y, z in xyz.tolist()])
@@ -135,3 +141,65 @@ def points(field: int, xyz: np.ndarray) -> bytes:
         start = i + 1
     parts.append(data[start * size:])
     return b"".join(parts)
+
+
+def _sentinels(count: int) -> np.ndarray:
+    """``count`` distinct non-zero doubles no real message holds."""
+    return -(np.arange(count, dtype=np.float64) + 1.0) * 1.2345678e-300
+
+
+class DoublesTemplate:
+    """Bytes of one message shape whose doubles change, re-filled per message.
+
+    A message of fixed structure (frame names, entity ids, point counts) differs from one
+    instant to the next only in its doubles, and since each double that is written takes nine
+    bytes, the layout depends only on which of them are zero (left out). Per zero pattern the
+    template is ``encode``'s own output for sentinel values, each found exactly once (never
+    computed from the layout rules); then a message is one numpy copy of the doubles into it.
+
+    Parameters
+    ----------
+    encode : callable
+        ``encode(values) -> bytes``: the message of the sequence of ``count`` doubles ``values``.
+    count : int
+        Number of doubles.
+    max_shapes : int
+        Zero patterns remembered (beyond, the oldest are forgotten).
+    """
+
+    def __init__(self, encode, count: int, max_shapes: int = 64):
+        self._encode = encode
+        self.count = int(count)
+        self._max_shapes = int(max_shapes)
+        self._shapes: dict[bytes, tuple[np.ndarray, np.ndarray] | None] = {}
+
+    def _build(self, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        values = np.zeros(self.count)
+        values[mask] = _sentinels(int(mask.sum()))
+        data = self._encode(values.tolist())
+        offsets = []
+        for needle in values[mask].tolist():
+            raw = _DOUBLE.pack(needle)
+            at = data.find(raw)
+            if at < 0 or data.find(raw, at + 1) >= 0:
+                return None  # not exactly once: encode this shape every time
+            offsets.append(at)
+        index = (np.array(offsets, dtype=np.intp).reshape(-1, 1) + np.arange(8)).ravel()
+        return np.frombuffer(data, dtype=np.uint8).copy(), index
+
+    def encode(self, values) -> bytes:
+        """The message of ``values`` (``count`` doubles): ``encode(values)``, byte for byte."""
+        values = np.asarray(values, dtype="<f8").reshape(self.count)
+        mask = values != 0.0
+        key = mask.tobytes()
+        if key not in self._shapes:
+            if len(self._shapes) >= self._max_shapes:
+                del self._shapes[next(iter(self._shapes))]
+            self._shapes[key] = self._build(mask)
+        shape = self._shapes[key]
+        if shape is None:
+            return self._encode(values.tolist())
+        buf, index = shape
+        out = buf.copy()
+        out[index] = values[mask].view(np.uint8)
+        return out.tobytes()

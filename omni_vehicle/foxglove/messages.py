@@ -55,6 +55,19 @@ class FrameTransformsBuilder:
         self._tree = FrameTree(vehicle, odom_frame=odom_frame, base_frame=base_frame)
         self._static = [frame_transform(t) for t in static]
         self._static_bytes = b"".join(pb.sub(1, _transform_bytes(t)) for t in static)
+        # The moving frames' names never change: only their numbers are filled in.
+        moving = self._tree.transforms((0.0, 0.0, 0.0), np.zeros(vehicle.n_pods),
+                                       np.zeros(vehicle.n_pods))
+        self._names = [(t.parent, t.child) for t in moving]
+        self._template = pb.DoublesTemplate(self._encode_values, 7 * len(moving))
+
+    def _encode_values(self, values) -> bytes:
+        """The message of the moving frames' translations and rotations (7 per frame)."""
+        parts = [self._static_bytes]
+        for k, (parent, child) in enumerate(self._names):
+            v = values[7 * k:7 * k + 7]
+            parts.append(pb.sub(1, _transform_bytes(Transform(parent, child, v[:3], v[3:]))))
+        return b"".join(parts)
 
     def build(self, pose_world, beta, phi):
         """The ``FrameTransforms`` for pose (X, Y, theta) and joint angles beta, phi (N,)."""
@@ -65,8 +78,8 @@ class FrameTransformsBuilder:
 
     def encode(self, pose_world, beta, phi) -> bytes:
         """The protobuf bytes of :meth:`build` (pose_world, beta, phi), written directly."""
-        moving = self._tree.transforms(pose_world, beta, phi)
-        return self._static_bytes + b"".join([pb.sub(1, _transform_bytes(t)) for t in moving])
+        moving = self._tree.transforms(pose_world, beta, phi)  # always the frames of _names
+        return self._template.encode([v for t in moving for v in (*t.translation, *t.rotation)])
 
 
 def _arrow(m):
@@ -170,16 +183,51 @@ def scene_update(markers, frame_id: str):
     return SceneUpdateBuilder().build(markers, frame_id)
 
 
+def _values(m) -> list[float]:
+    """The doubles of a marker's entity, in the order :func:`_entity` writes them."""
+    if m.kind == "line_strip":
+        return [m.scale[0], *np.asarray(m.points, dtype=float).ravel().tolist(), *m.color]
+    if m.kind == "arrow":
+        start, q, shaft, head = _arrow(m)
+        return [*start, *q, shaft, m.scale[0], head, m.scale[1], *m.color]
+    return [*m.position, *m.orientation, *m.scale, 1.0, 1.0, *m.color]  # bottom, top scale 1
+
+
+def _line_entity(head: bytes, thickness: float, xyz, color) -> bytes:
+    """A ``SceneEntity`` with one line strip (type LineStrip is 0, the default: left out)."""
+    return pb.sub(2, head + pb.sub(11, pb.double(3, thickness) + pb.points(5, xyz)
+                                   + pb.sub(6, pb.doubles(color))))
+
+
+def _entity(head: bytes, kind: str, n_points: int, v) -> bytes:
+    """A ``SceneEntity`` of the doubles ``v`` of one marker (:func:`_values`)."""
+    sub, doubles = pb.sub, pb.doubles
+    if kind == "line_strip":
+        k = 1 + 3 * n_points
+        return _line_entity(head, v[0], np.reshape(v[1:k], (-1, 3)), v[k:k + 4])
+    if kind == "arrow":
+        body = sub(7, sub(1, sub(1, doubles(v[0:3])) + sub(2, doubles(v[3:7])))
+                   + doubles(v[7:11], 2) + sub(6, doubles(v[11:15])))
+    else:
+        body = sub(10, sub(1, sub(1, doubles(v[0:3])) + sub(2, doubles(v[3:7])))
+                   + sub(2, doubles(v[7:10])) + doubles(v[10:12], 3) + sub(5, doubles(v[12:16])))
+    return sub(2, head + body)
+
+
 class SceneUpdateEncoder:
     """The protobuf bytes of :func:`scene_update` (markers, frame_id), written directly.
 
-    What :class:`SceneUpdateBuilder` makes as SDK objects, byte for byte, without them: the
-    entity ids and frame are encoded once, a line strip's points by numpy in one go
-    (:func:`._protobuf.points`), so a path of thousands of points costs about as much as a copy.
+    What :class:`SceneUpdateBuilder` makes as SDK objects, byte for byte, without them. The
+    scene's markers keep their ids, kinds and point counts from one update to the next, so each
+    run of them is a :class:`._protobuf.DoublesTemplate` filled with their numbers; a line strip
+    of many points (the commanded path, which grows) is written by numpy in one go
+    (:func:`._protobuf.points`) instead.
     """
 
-    def __init__(self):
+    def __init__(self, max_shapes: int = 16):
         self._heads: dict[tuple[str, str, int], bytes] = {}
+        self._templates: dict[tuple, pb.DoublesTemplate] = {}
+        self._max_shapes = int(max_shapes)
 
     def _head(self, frame_id: str, ns: str, marker_id: int) -> bytes:
         head = self._heads.get((frame_id, ns, marker_id))
@@ -188,22 +236,39 @@ class SceneUpdateEncoder:
             self._heads[(frame_id, ns, marker_id)] = head
         return head
 
+    def _run(self, frame_id: str, run: list) -> bytes:
+        """The entities of consecutive markers of few points, through their template."""
+        shape = (frame_id, *((m.ns, m.id, m.kind, len(m.points)) for m in run))
+        template = self._templates.get(shape)
+        values = [v for m in run for v in _values(m)]
+        if template is None:
+            if len(self._templates) >= self._max_shapes:
+                del self._templates[next(iter(self._templates))]
+            layout = [(self._head(frame_id, ns, i), kind, n, len(_values(m)))
+                      for m, (ns, i, kind, n) in zip(run, shape[1:], strict=True)]
+
+            def encode(v, layout=layout):
+                out, k = [], 0
+                for head, kind, n, count in layout:
+                    out.append(_entity(head, kind, n, v[k:k + count]))
+                    k += count
+                return b"".join(out)
+
+            template = self._templates[shape] = pb.DoublesTemplate(encode, len(values))
+        return template.encode(values)
+
     def encode(self, markers, frame_id: str) -> bytes:
         """The ``SceneUpdate`` of ``markers`` (all in ``frame_id``) as protobuf bytes."""
-        sub, doubles, constant = pb.sub, pb.doubles, pb.constant_doubles
-        out = []
+        out, run = [], []
         for m in markers:
-            if m.kind == "line_strip":  # type LineStrip is 0, the default: left out
-                body = sub(11, pb.double(3, m.scale[0]) + pb.points(5, m.points)
-                           + sub(6, constant(tuple(m.color))))
-            elif m.kind == "arrow":
-                start, q, shaft, head = _arrow(m)
-                body = sub(7, sub(1, sub(1, doubles(start)) + sub(2, doubles(q)))
-                           + doubles((shaft, m.scale[0], head, m.scale[1]), 2)
-                           + sub(6, constant(tuple(m.color))))
-            else:  # cylinder: bottom and top scale 1
-                body = sub(10, sub(1, sub(1, doubles(m.position)) + sub(2, doubles(m.orientation)))
-                           + sub(2, constant(tuple(m.scale))) + constant((1.0, 1.0), 3)
-                           + sub(5, constant(tuple(m.color))))
-            out.append(sub(2, self._head(frame_id, m.ns, m.id) + body))
+            if m.kind == "line_strip" and len(m.points) > pb.FEW_POINTS:
+                if run:
+                    out.append(self._run(frame_id, run))
+                    run = []
+                out.append(_line_entity(self._head(frame_id, m.ns, m.id), m.scale[0],
+                                        m.points, m.color))
+            else:
+                run.append(m)
+        if run:
+            out.append(self._run(frame_id, run))
         return b"".join(out)

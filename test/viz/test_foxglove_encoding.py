@@ -68,7 +68,8 @@ def test_scene_update_bytes_equal_the_sdk_encoding(n_pods, path_xy):
     encoder = SceneUpdateEncoder()
     rng = np.random.default_rng(n_pods)
     n = vehicle.n_pods
-    for pose, util in (((0.0, 0.0, 0.0), np.zeros(n)), ((1.2, -0.4, 2.0), rng.uniform(0, 1.3, n))):
+    for pose, util in (((0.0, 0.0, 0.0), np.zeros(n)), ((1.2, -0.4, 2.0), rng.uniform(0, 1.3, n)),
+                       ((1.3, -0.5, 2.1), rng.uniform(0, 1.3, n))):  # the templates reused
         markers = scene_markers(vehicle, pose, rng.uniform(-2, 2, n), rng.normal(0, 500, n),
                                 rng.normal(0, 500, n), util, path_xy=path_xy)
         assert encoder.encode(markers, "odom") == scene_update(markers, "odom").encode()
@@ -86,6 +87,35 @@ def test_points_with_zero_coordinates_anywhere_equal_the_one_by_one_encoding():
     assert pb.points(5, xyz) == one_by_one
     assert pb.points(5, xyz[:5]) == b"".join(pb.sub(5, pb.doubles(p)) for p in xyz[:5].tolist())
     assert pb.points(5, np.zeros((0, 3))) == b""
+
+
+def _doubles_message(values) -> bytes:
+    """A stand-in message: two sub-messages of doubles and a name."""
+    return pb.sub(1, pb.doubles(values[:3])) + pb.string(2, "name") + pb.sub(
+        3, pb.doubles(values[3:]))
+
+
+def test_doubles_template_equals_its_encoder_for_every_zero_pattern():
+    template = pb.DoublesTemplate(_doubles_message, 7, max_shapes=4)
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        values = rng.normal(size=7)
+        values[rng.random(7) < 0.3] = 0.0
+        values[rng.random(7) < 0.1] = -0.0
+        assert template.encode(values) == _doubles_message(values.tolist())
+    assert len(template._shapes) <= 4  # the oldest patterns forgotten
+    with pytest.raises(ValueError):
+        template.encode(np.zeros(6))
+
+
+def test_doubles_template_falls_back_when_a_value_is_written_twice():
+    def twice(values):
+        return pb.doubles(values) + pb.doubles(values[:1])
+
+    template = pb.DoublesTemplate(twice, 3)
+    values = [0.5, 0.0, 2.0]
+    assert template.encode(values) == twice(values)
+    assert template.encode([0.25, 0.0, 4.0]) == twice([0.25, 0.0, 4.0])
 
 
 def test_plain_channels_advertise_the_typed_channels_schemas():
