@@ -9,6 +9,10 @@ CDR bytes (:func:`omni_vehicle.ros._cdr.odometry_pose_from_cdr`), the joint angl
 deserializer (10 Hz). A message that does not decode leaves the previous value in place and is
 reported to ``on_error`` (the bridge logs it with a throttle).
 
+The plant's joint_states and traction keep their names and layout from one message to the next:
+once one is decoded, the next whose bytes before the array are the same (the stamp aside) has it
+at the same offset, and is read there with numpy instead of decoded again (:class:`SameLayout`).
+
 No rclpy graph: rclpy's serialization is imported only to decode, and the class is tested alone.
 """
 
@@ -33,6 +37,46 @@ DRAWN_FROM = {
 KEPT = ("odom", "joint_states", "traction")
 
 
+class SameLayout:
+    """Where the doubles of a message sit, reused while the bytes before them stay the same.
+
+    After a full decode of ``data`` found ``values`` (float64), :meth:`learn` looks for their
+    bytes in ``data``; a later message whose encapsulation and bytes from ``skip`` up to that
+    offset are equal (names, frame id, layout, the array's own length field) has the array at the
+    same offset, and :meth:`read` returns it from there. Bytes 4 to ``skip`` (a header stamp) may
+    differ. Anything else (values not found, or found twice) leaves nothing to reuse.
+
+    Parameters
+    ----------
+    skip : int
+        First byte after the 4-byte encapsulation that must repeat (12: after a header stamp).
+    """
+
+    def __init__(self, skip: int = 4):
+        self._skip = int(skip)
+        self._memo: tuple[bytes, bytes, int, tuple[int, ...], int, object] | None = None
+
+    def learn(self, data: bytes, values: np.ndarray, extra: object = None) -> None:
+        """Remember where ``values`` sit in ``data`` (``extra`` is returned with them)."""
+        self._memo = None
+        raw = np.ascontiguousarray(values, dtype="<f8").tobytes()
+        data = bytes(data)
+        at = data.find(raw, self._skip) if raw else -1
+        if at < 0 or data.find(raw, at + 1) >= 0:
+            return
+        self._memo = (data[:4], data[self._skip:at], at, np.shape(values), len(raw) // 8, extra)
+
+    def read(self, data: bytes) -> tuple[np.ndarray, object] | None:
+        """(values, extra) of ``data`` if its layout is the learned one, else None."""
+        if self._memo is None:
+            return None
+        head, prefix, at, shape, count, extra = self._memo
+        if (len(data) < at + 8 * count or data[self._skip:at] != prefix
+                or data[:4] != head):
+            return None
+        return np.frombuffer(data, dtype="<f8", count=count, offset=at).reshape(shape), extra
+
+
 class LatestMessages:
     """Latest ``odom``, ``joint_states`` and ``traction`` bytes and their decoded values.
 
@@ -50,6 +94,7 @@ class LatestMessages:
         self._decoded: dict[str, object] = dict.fromkeys(KEPT)
         self._on_error = on_error
         self._joint_index: tuple[tuple[str, ...], np.ndarray] | None = None
+        self._layouts = {"joint_states": SameLayout(skip=12), "traction": SameLayout(skip=4)}
 
     def keep(self, topic: str, data: bytes) -> None:
         """Keep ``data`` as the latest message of ``topic`` (one of :data:`KEPT`)."""
@@ -83,7 +128,12 @@ class LatestMessages:
             return odometry_pose_from_cdr(data)
         from rclpy.serialization import deserialize_message
 
+        layout = self._layouts[topic]
+        known = layout.read(data)
         if topic == "joint_states":
+            if known is not None:
+                position, names = known
+                return self._pod_joints(names, position)
             try:
                 names, position = joint_positions_from_cdr(data)
             except MessageError:  # another encapsulation: let rclpy decide
@@ -91,12 +141,18 @@ class LatestMessages:
 
                 msg = deserialize_message(bytes(data), JointState)
                 names, position = tuple(msg.name), np.asarray(msg.position, dtype=float)
-            return self._pod_joints(names, position)
+            joints = self._pod_joints(names, position)
+            layout.learn(data, position, names)
+            return joints
+        if known is not None:
+            return known[0].copy()
         from std_msgs.msg import Float64MultiArray
 
         from omni_vehicle.ros.conversions import traction_from_msg
 
-        return traction_from_msg(deserialize_message(bytes(data), Float64MultiArray))
+        table = traction_from_msg(deserialize_message(bytes(data), Float64MultiArray))
+        layout.learn(data, table)
+        return table
 
     def _pod_joints(self, names: tuple[str, ...], position: np.ndarray):
         """(beta, phi) of the pod joints, the name lookup cached while the names stay."""

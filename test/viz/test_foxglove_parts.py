@@ -162,3 +162,35 @@ def test_scene_update_builder_reuses_path_points_and_equals_a_fresh_build():
     markers = scene_markers(vehicle, (0.1, 0.2, 0.3), zeros, zeros, zeros, zeros, path_xy=pts)
     builder.build(markers, "odom")
     assert builder.reused_points == len(pts) - 1
+
+
+def test_latest_messages_read_repeated_layouts_at_their_offsets():
+    from omni_vehicle.foxglove.latest import SameLayout
+    from omni_vehicle.interfaces import TRACTION_ROW_FIELDS
+    from omni_vehicle.ros.conversions import traction_msg
+
+    latest = LatestMessages(4)
+    names = joint_names(4) + ["extra_joint_x"]
+    rng = np.random.default_rng(5)
+    for k, frame_id in enumerate(["", "", "base_link", "base_link", "b"]):
+        position = rng.normal(size=len(names))
+        msg = JointState()
+        msg.header.frame_id = frame_id
+        msg.header.stamp.sec, msg.header.stamp.nanosec = 100 + k, 7 * k  # only the stamp moves
+        msg.name, msg.position = names, position.tolist()
+        msg.velocity = (2 * position).tolist()
+        latest.keep("joint_states", serialize_message(msg))
+        beta, phi = latest.joints()
+        np.testing.assert_array_equal(beta, position[0:8:2])
+        np.testing.assert_array_equal(phi, position[1:8:2])
+    n, f = 4, len(TRACTION_ROW_FIELDS)
+    for _ in range(3):
+        table = rng.normal(size=(n, f))
+        latest.keep("traction", serialize_message(traction_msg(table)))
+        np.testing.assert_array_equal(latest.traction(), table)
+    layout = SameLayout(skip=12)  # values found twice (positions equal to velocities): no reuse
+    data = _joint_state(joint_names(4), np.zeros(8), velocity=np.zeros(8))
+    layout.learn(data, np.zeros(8))
+    assert layout.read(data) is None
+    layout.learn(data, np.ones(8))  # not in the message at all
+    assert layout.read(data) is None
