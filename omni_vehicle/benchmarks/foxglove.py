@@ -7,8 +7,8 @@ one WebSocket client subscribed to every channel it advertises (all bridged topi
 ``/diagnostics`` counter), the plant's CPU share, and in the bridge window the bridge's CPU share
 (``/proc/<pid>/stat``), split by thread name (``python``: the executor's thread, where the
 bridge's own code runs; ``dds.*``: Fast DDS's receive threads; ``tokio-rt-worker``: the SDK's
-WebSocket server), and the frames and bytes the client received. Target (issue 15): the bridge
-<= 10 % of one core, and no more plant overruns than without it.
+WebSocket server), and the frames (in all and per topic) and bytes the client received.
+Target (issue 15): the bridge <= 10 % of one core, and no more plant overruns than without it.
 
 Run ``omni-vehicle bench --only foxglove``; :func:`bench_results` returns the numbers, with the
 host-speed reference ``host_speed_model_step_us`` (one ``Simulator.step()``, measured here).
