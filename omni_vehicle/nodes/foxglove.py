@@ -309,6 +309,8 @@ class FoxgloveBridge(Node):
             raise ConfigError(f"cannot start the WebSocket server on {cfg.host}:{cfg.port}: "
                               f"{exc} (is the port in use? set port)") from None
         # One timer (one wake-up per tick, the drained messages and the frames sent together).
+        # It runs on the node's clock (sim time under use_sim_time, so the queues are taken per
+        # sim period whatever the speed); the tasks' rates are of wall time, as documented.
         tick_hz = tick_rate_hz(cfg.tf_rate_hz)
         self._tf_due = Every(cfg.tf_rate_hz, tick_hz)
         self._scene_due = Every(cfg.scene_rate_hz, tick_hz)
