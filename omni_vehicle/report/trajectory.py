@@ -45,6 +45,14 @@ def _increment(twist_body: np.ndarray, dt: np.ndarray, theta: np.ndarray) -> np.
     return np.column_stack((c * bx - s * by, s * bx + c * by, phi))
 
 
+def advance_pose(pose0, twist_body, dt_s: float) -> np.ndarray:
+    """The pose after holding one body twist for ``dt_s`` from ``pose0`` (the SE(2) exponential
+    of :func:`integrate_twist`, for one command), shape (3,)."""
+    pose0 = np.asarray(pose0, dtype=float).reshape(3)
+    tw = np.asarray(twist_body, dtype=float).reshape(1, 3)
+    return pose0 + _increment(tw, np.array([float(dt_s)]), pose0[2:3])[0]
+
+
 def integrate_twist(
     t_s: np.ndarray,
     twist_body: np.ndarray,

@@ -226,7 +226,10 @@ class CommandedPath:
         self._queue: list[tuple[float, float, float, float]] = []
         self._last: tuple[float, np.ndarray] | None = None  # (t, twist) of the last integrated
         self._pose: np.ndarray | None = None
-        self._points: list[tuple[float, float]] = []
+        # the kept points: the last min(n, max_points) rows of a buffer twice that long, so a
+        # scene copies one slice and dropping the oldest is an occasional block move
+        self._xy = np.empty((2 * self._max_points, 2))
+        self._n = 0
 
     def add(self, t_s: float, twist_body, pose_world=None) -> None:
         """Queue a command (v_x, v_y, omega) received at ``t_s``; the first one needs the pose
@@ -235,7 +238,7 @@ class CommandedPath:
             if pose_world is None:
                 return
             self._pose = np.asarray(pose_world, dtype=float).reshape(3).copy()
-            self._points.append((float(self._pose[0]), float(self._pose[1])))
+            self._append(float(self._pose[0]), float(self._pose[1]))
         v = np.asarray(twist_body, dtype=float).reshape(3)
         self._queue.append((float(t_s), float(v[0]), float(v[1]), float(v[2])))
         if len(self._queue) >= 4096:
@@ -246,7 +249,16 @@ class CommandedPath:
         self._queue.clear()
         self._last = None
         self._pose = None
-        self._points.clear()
+        self._n = 0
+
+    def _append(self, x: float, y: float) -> None:
+        if self._n == self._xy.shape[0]:
+            keep = self._max_points - 1
+            self._xy[:keep] = self._xy[self._n - keep:self._n]
+            self._n = keep
+        self._xy[self._n, 0] = x
+        self._xy[self._n, 1] = y
+        self._n += 1
 
     def _integrate(self, t_now: float | None) -> None:
         from omni_vehicle.report.trajectory import integrate_twist
@@ -261,12 +273,11 @@ class CommandedPath:
         arr = np.array(rows)
         t_eval = arr[:, 0] if t_now is None else np.append(arr[:, 0], max(t_now, arr[-1, 0]))
         poses = integrate_twist(arr[:, 0], arr[:, 1:], self._pose, t_eval, self._timeout)
-        for x, y in poses[1:, :2] if self._last is not None else poses[:, :2]:
-            px, py = self._points[-1]
+        px, py = self._xy[self._n - 1].tolist()
+        for x, y in (poses[1:, :2] if self._last is not None else poses[:, :2]).tolist():
             if math.hypot(x - px, y - py) >= self._spacing:
-                self._points.append((float(x), float(y)))
-        if len(self._points) > self._max_points:
-            del self._points[: len(self._points) - self._max_points]
+                self._append(x, y)
+                px, py = x, y
         # Restart the next batch from the last command, at its own time and pose.
         k = len(arr) - 1
         self._pose = poses[k].copy()
@@ -278,12 +289,13 @@ class CommandedPath:
         if self._pose is None:
             return np.zeros((0, 2))
         self._integrate(None)
-        pts = list(self._points)
-        if t_now_s is not None and self._last is not None:
-            from omni_vehicle.report.trajectory import integrate_twist
+        kept = self._xy[max(0, self._n - self._max_points):self._n]
+        if t_now_s is None or self._last is None:
+            return kept.copy()
+        from omni_vehicle.report.trajectory import advance_pose
 
-            t0, tw = self._last
-            end = integrate_twist(np.array([t0]), tw.reshape(1, 3), self._pose,
-                                  np.array([max(t_now_s, t0)]), self._timeout)[0]
-            pts.append((float(end[0]), float(end[1])))
-        return np.array(pts).reshape(-1, 2)
+        t0, tw = self._last
+        out = np.empty((kept.shape[0] + 1, 2))
+        out[:-1] = kept
+        out[-1] = advance_pose(self._pose, tw, min(max(t_now_s - t0, 0.0), self._timeout))[:2]
+        return out

@@ -202,6 +202,11 @@ def test_commanded_path_is_bounded_and_batches_agree():
             batched.points()  # integrating in pieces changes nothing
     assert len(one.points()) == 50
     np.testing.assert_allclose(one.points()[-1], batched.points()[-1], atol=1e-12)
+    # the bounded path is the newest 50 points of the full one, also across the buffer's
+    # compactions (300 points through a buffer of 100)
+    assert len(batched.points()) == 301
+    np.testing.assert_allclose(one.points(), batched.points()[-50:], atol=1e-12)
+    np.testing.assert_allclose(one.points(3.5)[:-1], one.points(), atol=0)  # tail appended
     with pytest.raises(ValueError, match="max_points"):
         CommandedPath(max_points=1)
 
