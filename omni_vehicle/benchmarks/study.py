@@ -67,14 +67,14 @@ def _sweep_s(study, out: Path, **kw) -> float:
 
 def bench_results(quick: bool = False) -> dict:
     """All study benchmark numbers; ``quick`` = fewer repeats and a smaller whole study."""
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client
 
     from omni_vehicle.model import Vehicle
     from omni_vehicle.scenario import Scenario
     from omni_vehicle.study.cases import evaluate_batch
     from omni_vehicle.study.runner import run_closed_loop
     from omni_vehicle.study.spec import load_study
-    from omni_vehicle.study.sweep import payload_of, run_sweep
+    from omni_vehicle.study.sweep import _local_cluster, payload_of, run_sweep
 
     results: dict = {"host_speed_model_step_us": host_speed_model_step_us()}
     vehicle, scenario = Vehicle.default(), Scenario.default()
@@ -107,8 +107,7 @@ def bench_results(quick: bool = False) -> dict:
         evaluate_batch(payload, cases[:m_small])
         results["worker_case_s"] = (time.perf_counter() - t0) / m_small
         t1_large = _sweep_s(large, tmp / "serial", workers=0)
-        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=None, silence_logs=40)
+        cluster = _local_cluster(2)  # the sweep's own LocalCluster, started here to warm it
         try:
             with Client(cluster) as client:
                 client.run(_warm)

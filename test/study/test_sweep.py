@@ -207,3 +207,23 @@ def test_the_shipped_payload_studies_load_and_make_90_cases():
         assert list(study.scenarios) == ["fig14", "study_scenario_hard"]
         assert study.sizing == ("demand" if "demand" in name else "limits")
         assert {c.values["payload_com_m[0]"] for c in cases} == {-0.6, -0.3, 0.0, 0.3, 0.6}
+
+
+def test_the_sweeps_own_local_cluster_runs_its_workers_with_the_quiet_settings():
+    """The LocalCluster a sweep starts hands LOCAL_CLUSTER_CONFIG (no profiler, slower health
+    ticks) to its worker processes, and this process's Dask settings are left as they were."""
+    import dask
+    from dask.distributed import Client
+
+    from omni_vehicle.study.sweep import LOCAL_CLUSTER_CONFIG, _local_cluster
+
+    before = {k: dask.config.get(k) for k in LOCAL_CLUSTER_CONFIG}
+    cluster = _local_cluster(1)
+    try:
+        with Client(cluster) as client:
+            seen = client.run(lambda: {k: dask.config.get(k) for k in LOCAL_CLUSTER_CONFIG})
+    finally:
+        cluster.close()
+    assert list(seen.values()) == [LOCAL_CLUSTER_CONFIG]
+    assert {k: dask.config.get(k) for k in LOCAL_CLUSTER_CONFIG} == before
+    assert before["distributed.worker.profile.enabled"] is True  # the library default
