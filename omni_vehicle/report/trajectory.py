@@ -13,6 +13,8 @@ scenario file's.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from omni_vehicle.model.angles import wrap_angle  # the model's one wrap, (-pi, pi]
@@ -45,12 +47,34 @@ def _increment(twist_body: np.ndarray, dt: np.ndarray, theta: np.ndarray) -> np.
     return np.column_stack((c * bx - s * by, s * bx + c * by, phi))
 
 
-def advance_pose(pose0, twist_body, dt_s: float) -> np.ndarray:
-    """The pose after holding one body twist for ``dt_s`` from ``pose0`` (the SE(2) exponential
-    of :func:`integrate_twist`, for one command), shape (3,)."""
-    pose0 = np.asarray(pose0, dtype=float).reshape(3)
-    tw = np.asarray(twist_body, dtype=float).reshape(1, 3)
-    return pose0 + _increment(tw, np.array([float(dt_s)]), pose0[2:3])[0]
+def advance_pose(pose0, twist_body, dt_s: float) -> tuple[float, float, float]:
+    """The pose after holding one body twist for ``dt_s`` from ``pose0``: the SE(2) exponential
+    of :func:`integrate_twist` for one command, on Python floats (a live view advances a path a
+    few commands at a time, where numpy's per-call cost would be most of the work).
+
+    ``(1 - cos(phi)) / omega`` is written as ``2 sin^2(phi / 2) / omega`` so that small yaw
+    rates lose nothing to cancellation; omega = 0 is the straight line. A test holds it to
+    :func:`integrate_twist`.
+
+    Returns
+    -------
+    tuple of 3 float
+        (X, Y, theta): m, m, rad.
+    """
+    x, y, theta = (float(v) for v in pose0)
+    vx, vy, w = (float(v) for v in twist_body)
+    dt = float(dt_s)
+    phi = w * dt
+    if phi == 0.0:
+        a, b = dt, 0.0
+    else:
+        a = dt * math.sin(phi) / phi  # sin(phi) / omega
+        sh = math.sin(0.5 * phi)
+        b = dt * 2.0 * sh * sh / phi  # (1 - cos(phi)) / omega
+    bx = a * vx - b * vy
+    by = b * vx + a * vy
+    c, s = math.cos(theta), math.sin(theta)
+    return x + c * bx - s * by, y + s * bx + c * by, theta + phi
 
 
 def integrate_twist(

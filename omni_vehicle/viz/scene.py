@@ -224,8 +224,8 @@ class CommandedPath:
         self._spacing = float(min_spacing_m)
         self._timeout = float(cmd_timeout_s)
         self._queue: list[tuple[float, float, float, float]] = []
-        self._last: tuple[float, np.ndarray] | None = None  # (t, twist) of the last integrated
-        self._pose: np.ndarray | None = None
+        self._last: tuple | None = None  # (t, twist) of the last command integrated
+        self._pose: tuple[float, float, float] | None = None  # the pose at that command
         # the kept points: the last min(n, max_points) rows of a buffer twice that long, so a
         # scene copies one slice and dropping the oldest is an occasional block move
         self._xy = np.empty((2 * self._max_points, 2))
@@ -237,12 +237,12 @@ class CommandedPath:
         if self._pose is None:
             if pose_world is None:
                 return
-            self._pose = np.asarray(pose_world, dtype=float).reshape(3).copy()
-            self._append(float(self._pose[0]), float(self._pose[1]))
+            self._pose = tuple(np.asarray(pose_world, dtype=float).reshape(3).tolist())
+            self._append(self._pose[0], self._pose[1])
         v = np.asarray(twist_body, dtype=float).reshape(3)
         self._queue.append((float(t_s), float(v[0]), float(v[1]), float(v[2])))
         if len(self._queue) >= 4096:
-            self._integrate(None)
+            self._integrate()
 
     def reset(self) -> None:
         """Forget the path (a new run, a reset vehicle)."""
@@ -260,35 +260,40 @@ class CommandedPath:
         self._xy[self._n, 1] = y
         self._n += 1
 
-    def _integrate(self, t_now: float | None) -> None:
-        from omni_vehicle.report.trajectory import integrate_twist
+    def _integrate(self) -> None:
+        """Advance the path through the queued commands (points() adds the held tail)."""
+        from omni_vehicle.report.trajectory import advance_pose
 
         rows = self._queue
         if not rows:  # nothing new: integrating the last command alone adds no point
             return
-        if self._last is not None:
-            rows = [(self._last[0], *self._last[1])] + rows
-        if not rows:
-            return
-        arr = np.array(rows)
-        t_eval = arr[:, 0] if t_now is None else np.append(arr[:, 0], max(t_now, arr[-1, 0]))
-        poses = integrate_twist(arr[:, 0], arr[:, 1:], self._pose, t_eval, self._timeout)
+        pose = self._pose
         px, py = self._xy[self._n - 1].tolist()
-        for x, y in (poses[1:, :2] if self._last is not None else poses[:, :2]).tolist():
+        if self._last is None:  # the first command starts at the pose given with it
+            t0, tw = rows[0][0], rows[0][1:]
+            rows = rows[1:]
+            candidates = [(pose[0], pose[1])]
+        else:
+            t0, tw = self._last
+            candidates = []
+        for t, *twist in rows:  # each command held until the next, at most cmd_timeout_s
+            pose = advance_pose(pose, tw, min(t - t0, self._timeout))
+            candidates.append((pose[0], pose[1]))
+            t0, tw = t, twist
+        for x, y in candidates:
             if math.hypot(x - px, y - py) >= self._spacing:
                 self._append(x, y)
                 px, py = x, y
         # Restart the next batch from the last command, at its own time and pose.
-        k = len(arr) - 1
-        self._pose = poses[k].copy()
-        self._last = (float(arr[k, 0]), arr[k, 1:].copy())
+        self._pose = pose
+        self._last = (t0, tuple(tw))
         self._queue = []
 
     def points(self, t_now_s: float | None = None) -> np.ndarray:
         """The path up to ``t_now_s`` (the last command held until then), shape (K, 2), m."""
         if self._pose is None:
             return np.zeros((0, 2))
-        self._integrate(None)
+        self._integrate()
         kept = self._xy[max(0, self._n - self._max_points):self._n]
         if t_now_s is None or self._last is None:
             return kept.copy()

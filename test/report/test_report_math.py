@@ -9,7 +9,12 @@ import pytest
 
 from omni_vehicle.report.loader import match_topics
 from omni_vehicle.report.summary import ground_force_matrix, internal_forces, slip_intervals
-from omni_vehicle.report.trajectory import integrate_twist, tracking_error, wrap_angle
+from omni_vehicle.report.trajectory import (
+    advance_pose,
+    integrate_twist,
+    tracking_error,
+    wrap_angle,
+)
 
 
 def test_zero_order_hold_integration_is_an_exact_arc():
@@ -22,6 +27,22 @@ def test_zero_order_hold_integration_is_an_exact_arc():
         (1.0 + v / w * np.sin(w * t_eval), 2.0 + v / w * (1 - np.cos(w * t_eval)), w * t_eval)
     )
     np.testing.assert_allclose(pose, expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("w", [0.0, 1e-12, -3e-7, 0.3, -2.5, 40.0])
+def test_advance_pose_on_floats_is_integrate_twist_for_one_command(w):
+    """The scalar SE(2) exponential of the live view equals the report's vectorised one, also
+    for yaw rates at and near zero (no cancellation) and for several turns."""
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        pose0 = rng.uniform(-5.0, 5.0, 3)
+        tw = np.array([rng.normal(0, 0.5), rng.normal(0, 0.5), w])
+        dt = float(rng.uniform(0.0, 2.0))
+        want = integrate_twist(np.array([0.0]), tw[None], pose0, t_eval=np.array([dt]),
+                               cmd_timeout_s=10.0)[0]
+        got = advance_pose(pose0, tw, dt)
+        assert isinstance(got, tuple) and len(got) == 3
+        np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
 
 
 def test_pure_strafe_from_a_rotated_start_moves_along_the_rotated_axis():

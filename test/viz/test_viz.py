@@ -234,3 +234,25 @@ def test_shipped_foxglove_layout_uses_the_bridge_topics_and_traction_columns():
         for p in panels[key]["paths"]:
             assert re.match(r"/joint_states\.effort\[\d\]$", p["value"])
     assert joint_names(4)[1] == panels["Plot!wheeltorque"]["paths"][0]["label"]
+
+
+def test_commanded_path_is_the_reports_integration_of_its_commands():
+    """The live path, integrated a few commands at a time, is the report's commanded
+    trajectory (integrate_twist) at the command times, and its tail is the last command held."""
+    from omni_vehicle.report.trajectory import integrate_twist
+
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(0.01, 0.4, 200))  # some gaps longer than the 0.25 s timeout
+    tw = np.column_stack([rng.normal(0.3, 0.2, 200), rng.normal(0, 0.2, 200),
+                          rng.normal(0, 0.5, 200)])
+    pose0 = (1.0, -2.0, 0.4)
+    path = CommandedPath(min_spacing_m=0.0, cmd_timeout_s=0.25)
+    for k in range(200):
+        path.add(t[k], tw[k], pose0)
+        if k % 9 == 0:
+            path.points(t[k])
+    t_end = t[-1] + 0.1
+    want = integrate_twist(t, tw, pose0, t_eval=np.append(t, t_end), cmd_timeout_s=0.25)
+    got = path.points(t_end)
+    np.testing.assert_allclose(got[1:], want[:, :2], atol=1e-12)  # row 0: the start pose
+    np.testing.assert_allclose(got[0], pose0[:2], atol=0)
