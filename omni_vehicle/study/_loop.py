@@ -22,7 +22,7 @@ from omni_vehicle.control.kernels import (
     scenario_command,
 )
 from omni_vehicle.model._jit import jit
-from omni_vehicle.model._layout import B_SP_BD, B_SP_PD, C_HEAD, NOUT, buffer_layout
+from omni_vehicle.model._layout import B_SP_BD, B_SP_PD, C_HEAD, STATUS_NONFINITE, buffer_layout
 from omni_vehicle.model._stepper import advance
 
 #: Status when the preallocated record was too short (a bug, never a user error).
@@ -92,7 +92,7 @@ def closed_loop(pp, vp, buf, dt, steps, period_ns, t0_ns, end_s, period_s,
         _, _, ok = limit_twist(pp, previous, target, beta_r[k], period_s, max_lin, max_ang,
                                max_wheel, max_steer, twist, beta_dot, phi_dot)
         if not ok:
-            return 2, k  # the model's STATUS_NONFINITE
+            return STATUS_NONFINITE, k
         target[0], target[1], target[2] = cx, cy, cw
         for j in range(3):
             previous[j] = twist[j]
@@ -109,6 +109,4 @@ def record_rows(fields: tuple[str, ...]) -> np.ndarray:
     """Output rows of ``fields`` in the stepper's output block (int64 array)."""
     from omni_vehicle.model._layout import OUT_FIELDS
 
-    rows = np.array([OUT_FIELDS.index(f) for f in fields], dtype=np.int64)
-    assert rows.max() < NOUT
-    return rows
+    return np.array([OUT_FIELDS.index(f) for f in fields], dtype=np.int64)

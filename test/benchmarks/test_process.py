@@ -57,10 +57,12 @@ def test_processes_keep_output_after_stop_and_number_restarts(tmp_path):
 
 
 def test_stop_processes_signals_all_then_kills_one_that_ignores_the_signal():
-    polite = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    # children that only wait for a signal (signal.pause), as a node waits for work
+    polite = subprocess.Popen([sys.executable, "-c", "import signal; signal.pause()"])
     stubborn = subprocess.Popen([sys.executable, "-c", (
-        "import signal, sys, time; signal.signal(signal.SIGINT, signal.SIG_IGN); "
-        "print('ready', flush=True); time.sleep(60)")], stdout=subprocess.PIPE, text=True)
+        "import signal; signal.signal(signal.SIGINT, signal.SIG_IGN); "
+        "print('ready', flush=True)\nwhile True: signal.pause()")], stdout=subprocess.PIPE,
+        text=True)
     assert stubborn.stdout.readline().strip() == "ready"  # its handler is installed
     stop_processes((polite, None, stubborn), timeout_s=2.0)
     assert polite.returncode != 0 and polite.returncode != -signal.SIGKILL  # SIGINT ended it
