@@ -17,11 +17,22 @@ section does):
   sweep on a running cluster (client connection, payload scatter, the result table)
   ``dask_sweep_fixed_s`` = T2(m_small) - m_small * dask_case_s;
   ``parallel_efficiency_2_workers`` = serial_case_s / (2 dask_case_s);
-  ``dask_overhead_fraction_of_case`` = (2 dask_case_s - serial_case_s) / serial_case_s;
+- the same ``m_large`` cases in two plain spawned processes, half each, started together
+  (``plain_case_s`` = their wall time / m_large; no scheduler, no Dask): what the two cores
+  give without Dask. ``dask_overhead_fraction_of_case`` = dask_case_s / plain_case_s - 1: the
+  time Dask adds to a case (its worker threads, scheduling, the results' transfer), the
+  machine's own cost of running two at once (``plain_parallel_efficiency`` =
+  serial_case_s / (2 plain_case_s)) aside; ``parallel_loss_fraction_of_case`` =
+  2 dask_case_s / serial_case_s - 1 is the two together;
 - ``study_wall_s``: a whole ``run_sweep`` of ``study_cases`` Fig. 14 cases on a fresh 2-worker
   LocalCluster, cluster start, the workers' first kernel load and the envelope (figures)
   included: 1,000 cases in full mode; quick mode runs 100 and extrapolates to 1,000 as
-  study_wall_s + 900 dask_case_s (the fixed costs once).
+  study_wall_s + 900 dask_case_s (the fixed costs once);
+- the issue's targets were set on a host where a 39.5 s Fig. 14 run took 0.095 s in a Python
+  loop over ``Simulator.step`` (``ISSUE_HOST_STEP_US`` = 0.095 s / 39,500 steps = 2.41 us a
+  step). ``host_slowdown_vs_issue_host`` = host_speed_model_step_us / ISSUE_HOST_STEP_US, and
+  the two absolute targets scaled by it: ``cases_per_s_per_core_at_issue_host_speed`` and
+  ``study_1000_cases_wall_s_at_issue_host_speed`` (ratios, not measurements of another host).
 """
 
 from __future__ import annotations
@@ -33,6 +44,10 @@ import time
 from pathlib import Path
 
 from omni_vehicle.benchmarks.plant import host_speed_model_step_us
+
+#: One ``Simulator.step()`` on the host the issue's targets were written for, us: "a Fig. 14 run
+#: of 39.5 s takes 0.095 s in a plain Python loop over Simulator.step" (39,500 steps of 1 ms).
+ISSUE_HOST_STEP_US = 0.095 / 39_500 * 1e6
 
 
 def _study_file(d: Path, n_cases: int) -> Path:
@@ -55,6 +70,40 @@ def _warm(_=None) -> bool:
     short = Scenario.from_dict({"segments": [{"duration_s": 0.1, "twist": [0.1, 0.0, 0.0]}]})
     run_closed_loop(Vehicle.default(), short).summary()
     return True
+
+
+_BARRIER = None
+
+
+def _plain_init(barrier) -> None:
+    global _BARRIER
+    _BARRIER = barrier
+    _warm()
+
+
+def _plain_half(payload, cases) -> tuple[float, float]:
+    """One plain process's half of the cases: waits until the other process holds its half
+    (so the two run together, each process one half), then runs them; (start, end) on the
+    system's monotonic clock."""
+    from omni_vehicle.study.cases import evaluate_batch
+
+    _BARRIER.wait()
+    t0 = time.perf_counter()
+    evaluate_batch(payload, cases)
+    return t0, time.perf_counter()
+
+
+def _plain_processes_s(payload, cases) -> float:
+    """``cases`` in two plain spawned processes (kernels loaded), half each, run together: the
+    wall time from the first start to the last end, s."""
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn")
+    half = len(cases) // 2
+    with ctx.Pool(2, initializer=_plain_init, initargs=(ctx.Barrier(2),)) as pool:
+        spans = pool.starmap(_plain_half, [(payload, cases[:half]), (payload, cases[half:])],
+                             chunksize=1)
+    return max(e for _, e in spans) - min(s for s, _ in spans)
 
 
 def _sweep_s(study, out: Path, **kw) -> float:
@@ -116,6 +165,7 @@ def bench_results(quick: bool = False) -> dict:
                 t2_large = _sweep_s(large, tmp / "dask_large", scheduler=address)
         finally:
             cluster.close()
+        plain_case = _plain_processes_s(payload, cases) / m_large
         serial_case = t1_large / m_large
         dask_case = (t2_large - t2_small) / (m_large - m_small)
         results.update(
@@ -126,8 +176,11 @@ def bench_results(quick: bool = False) -> dict:
             dask_sweep_fixed_s=t2_small - m_small * dask_case,
             parallel_efficiency_2_workers=serial_case / (2.0 * dask_case),
             parallel_efficiency_target=0.8,
-            dask_overhead_fraction_of_case=(2.0 * dask_case - serial_case) / serial_case,
+            plain_case_s=plain_case,
+            plain_parallel_efficiency=serial_case / (2.0 * plain_case),
+            dask_overhead_fraction_of_case=dask_case / plain_case - 1.0,
             dask_overhead_target=0.10,
+            parallel_loss_fraction_of_case=(2.0 * dask_case - serial_case) / serial_case,
         )
 
         n = 100 if quick else 1000
@@ -139,7 +192,15 @@ def bench_results(quick: bool = False) -> dict:
                        study_1000_cases_target_s=60.0)
         if n != 1000:
             results["study_1000_cases_wall_s_extrapolated"] = wall + (1000 - n) * dask_case
-    results["cpus"] = os.cpu_count()
+    slow = results["host_speed_model_step_us"] / ISSUE_HOST_STEP_US
+    wall_1000 = results.get("study_1000_cases_wall_s_extrapolated", results["study_wall_s"])
+    results.update(
+        issue_host_step_us=ISSUE_HOST_STEP_US,
+        host_slowdown_vs_issue_host=slow,
+        cases_per_s_per_core_at_issue_host_speed=results["cases_per_s_per_core"] * slow,
+        study_1000_cases_wall_s_at_issue_host_speed=wall_1000 / slow,
+        cpus=os.cpu_count(),
+    )
     return results
 
 

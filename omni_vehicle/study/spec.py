@@ -45,6 +45,12 @@ import yaml
 
 SIZING_MODES = ("limits", "demand")
 SAMPLE_METHODS = ("lhs", "sobol")
+#: Default batching: about this many tasks per worker, each of at most MAX_BATCH cases. At the
+#: end of a sweep a worker waits for the others for up to one batch, so batches are small (a
+#: thirty-second of a worker's share) while each still runs for a second or more, against
+#: milliseconds of scheduling and a batch file per task.
+TASKS_PER_WORKER = 32
+MAX_BATCH = 64
 _KEYS = {
     "name", "vehicle", "scenarios", "surfaces", "controller", "kinematics", "simulator",
     "sizing", "vary", "samples", "batch_size",
@@ -136,10 +142,11 @@ class Study:
         return out
 
     def batch_size_for(self, n_cases: int, workers: int) -> int:
-        """Cases per task: the file's ``batch_size``, else about 8 tasks per worker (>= 1)."""
+        """Cases per task: the file's ``batch_size``, else about :data:`TASKS_PER_WORKER`
+        tasks per worker, at most :data:`MAX_BATCH` cases (>= 1)."""
         if self.batch_size > 0:
             return self.batch_size
-        return max(1, min(64, math.ceil(n_cases / max(1, 8 * workers))))
+        return max(1, min(MAX_BATCH, math.ceil(n_cases / max(1, TASKS_PER_WORKER * workers))))
 
 
 def sample_points(ranges: list[Axis], samples: dict) -> list[tuple[float, ...]]:

@@ -148,12 +148,17 @@ class _Progress:
 #: dashboard to show it), the event-loop health tick every second instead of every 20 ms, and
 #: the system and memory monitors less often. Measured side by side with 2 workers on 40 Fig. 14
 #: cases: about 6 % less wall time (the workers' tasks took 11-14 % more CPU than the same cases
-#: in a plain process with the defaults, 6-7 % with these).
+#: in a plain process with the defaults, 6-7 % with these). And glibc's own heap policy in the
+#: workers: Dask's nannies set ``MALLOC_TRIM_THRESHOLD_=65536`` (to hand memory back to the OS
+#: early), which also fixes glibc's mmap threshold, so every array of a case over 128 KiB is
+#: mapped and faulted in afresh: about 2,100 page faults a case against under 400 without it,
+#: and 3 % more CPU a case (side by side, 4 x 80 cases each way). A case needs a few MB.
 LOCAL_CLUSTER_CONFIG = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "1s",
     "distributed.admin.system-monitor.interval": "5s",
     "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
 }
 
 
@@ -234,6 +239,7 @@ def run_sweep(
         bar.update(rows)
 
     used_workers = 0
+    closing = None  # the Dask shutdown, overlapped with writing the results
     try:
         if todo and scheduler is None and workers == 0:
             for k in todo:
@@ -241,18 +247,13 @@ def run_sweep(
         elif todo:
             from dask.distributed import Client, as_completed
 
-            if report:  # the figures' imports, while this process only waits for results
-                from omni_vehicle.study.envelope import preload_plotting
-
-                threading.Thread(target=preload_plotting, name="preload-plotting",
-                                 daemon=True).start()
-
             cluster = None
             if scheduler is None:
                 cluster = _local_cluster(workers)
                 client = Client(cluster)
             else:
                 client = Client(scheduler, timeout="30s")
+            ok = False
             try:
                 used_workers = len(client.scheduler_info(n_workers=-1)["workers"]) \
                     if scheduler else workers
@@ -262,12 +263,25 @@ def run_sweep(
                                   key=f"study-{fp}-batch-{k}"): k
                     for k in todo
                 }
+                # The figures' imports (about a second of CPU): on a cluster elsewhere at once;
+                # on this machine's own cluster once fewer batches remain than there are
+                # workers, on a core the sweep no longer needs.
+                preload = report and scheduler is None
+                if report and scheduler is not None:
+                    _start_preload_plotting()
+                remaining = len(futures)
                 for fut in as_completed(futures):
+                    if preload and remaining <= used_workers:
+                        preload = False
+                        _start_preload_plotting()
                     store(futures[fut], fut.result())
+                    remaining -= 1
+                ok = True
             finally:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
+                if ok:
+                    closing = _Closing(client, cluster)
+                else:
+                    _close(client, cluster)
     finally:
         bar.close()
 
@@ -280,12 +294,54 @@ def run_sweep(
     _write_atomic(files["results.csv"], results_csv(rows, header))
     result = SweepResult(out, len(cases), rows, len(batches), len(batches) - len(todo),
                          len(todo), 0.0, used_workers, files)
-    if report:
-        from omni_vehicle.study.envelope import write_envelope
+    try:
+        if report:
+            from omni_vehicle.study.envelope import write_envelope
 
-        files.update(write_envelope(study, rows, out))
+            files.update(write_envelope(study, rows, out))
+    finally:
+        if closing is not None:
+            closing.join()
     result.wall_s = time.monotonic() - t_start
     return result
+
+
+def _close(client, cluster) -> None:
+    try:
+        client.close()
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+class _Closing:
+    """Closes the client and the sweep's own cluster in a thread (half a second of waiting for
+    worker processes to exit) while this process writes ``results.csv`` and the envelope;
+    :meth:`join` waits for it and raises what the shutdown raised (after the results are on
+    disk)."""
+
+    def __init__(self, client, cluster):
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, args=(client, cluster),
+                                        name="sweep-close", daemon=True)
+        self._thread.start()
+
+    def _run(self, client, cluster) -> None:
+        try:
+            _close(client, cluster)
+        except BaseException as exc:  # handed to join()
+            self._error = exc
+
+    def join(self) -> None:
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+
+
+def _start_preload_plotting() -> None:
+    from omni_vehicle.study.envelope import preload_plotting
+
+    threading.Thread(target=preload_plotting, name="preload-plotting", daemon=True).start()
 
 
 def _cell(v: Any) -> str:

@@ -211,19 +211,60 @@ def test_the_shipped_payload_studies_load_and_make_90_cases():
 
 def test_the_sweeps_own_local_cluster_runs_its_workers_with_the_quiet_settings():
     """The LocalCluster a sweep starts hands LOCAL_CLUSTER_CONFIG (no profiler, slower health
-    ticks) to its worker processes, and this process's Dask settings are left as they were."""
+    ticks) to its worker processes, which start without Dask's MALLOC_TRIM_THRESHOLD_ (and
+    still with its OMP_NUM_THREADS=1), and this process's Dask settings are left as they were."""
+    import os
+
     import dask
     from dask.distributed import Client
 
     from omni_vehicle.study.sweep import LOCAL_CLUSTER_CONFIG, _local_cluster
+
+    def environment():
+        return os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.environ.get("OMP_NUM_THREADS")
 
     before = {k: dask.config.get(k) for k in LOCAL_CLUSTER_CONFIG}
     cluster = _local_cluster(1)
     try:
         with Client(cluster) as client:
             seen = client.run(lambda: {k: dask.config.get(k) for k in LOCAL_CLUSTER_CONFIG})
+            env = client.run(environment)
     finally:
         cluster.close()
     assert list(seen.values()) == [LOCAL_CLUSTER_CONFIG]
+    assert list(env.values()) == [(None, "1")]
     assert {k: dask.config.get(k) for k in LOCAL_CLUSTER_CONFIG} == before
     assert before["distributed.worker.profile.enabled"] is True  # the library default
+    assert before["distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"] == 65536
+
+
+def test_default_batches_give_each_worker_about_32_tasks_of_at_most_64_cases(tmp_path):
+    """Small batches keep the sweep's tail short (a worker waits for the others for at most one
+    batch); a study file's batch_size wins."""
+    study = load_study(_study(tmp_path, "  vary: {payload_mass_kg: [3000.0]}\n"))
+    assert study.batch_size_for(1000, 2) == 16
+    assert study.batch_size_for(10, 2) == 1
+    assert study.batch_size_for(100_000, 2) == 64
+    assert study.batch_size_for(1000, 1) == 32  # one worker, or in process
+    fixed = load_study(_study(tmp_path, "  batch_size: 5\n  vary: {payload_mass_kg: [1.0]}\n"))
+    assert fixed.batch_size_for(1000, 2) == 5
+
+
+def test_a_failing_cluster_shutdown_is_raised_after_the_results_are_written(tmp_path,
+                                                                           monkeypatch):
+    """The cluster closes while the results are written; if closing fails, the caller hears of
+    it, and results.csv and the envelope are on disk all the same."""
+    import omni_vehicle.study.sweep as sweep
+
+    real_close = sweep._close
+
+    def failing_close(client, cluster):
+        real_close(client, cluster)
+        raise OSError("shutdown failed")
+
+    monkeypatch.setattr(sweep, "_close", failing_close)
+    with pytest.raises(OSError, match="shutdown failed"):
+        run_sweep(write_tiny_study(tmp_path), tmp_path / "out", workers=1)
+    text = (tmp_path / "out" / "results.csv").read_text().splitlines()
+    assert len(text) == 1 + 6
+    assert (tmp_path / "out" / "sweep.md").is_file()
