@@ -59,6 +59,19 @@ def _trapz(y: np.ndarray, t: np.ndarray) -> float:
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t))) if t.size > 1 else 0.0
 
 
+_MOTOR_KEYS = (
+    "peak_torque_Nm",
+    "rms_torque_Nm",
+    "peak_speed_radps",
+    "peak_power_W",
+    "peak_regen_power_W",
+    "mean_power_W",
+    "mean_abs_power_W",
+    "energy_J",
+    "regen_energy_J",
+)
+
+
 def motor_stats(t_s: np.ndarray, velocity: np.ndarray, effort: np.ndarray) -> dict[str, Any]:
     """Sizing numbers of one motor (definitions in the module docstring).
 
@@ -78,49 +91,62 @@ def motor_stats(t_s: np.ndarray, velocity: np.ndarray, effort: np.ndarray) -> di
         ``peak_regen_power_W``, ``mean_power_W``, ``mean_abs_power_W``, ``energy_J``,
         ``regen_energy_J``, ``samples``; values None when there are no finite samples.
     """
-    t = np.asarray(t_s, dtype=float)
     w = np.asarray(velocity, dtype=float)
     tau = np.asarray(effort, dtype=float)
+    return motors_stats(t_s, w.reshape(-1, 1), tau.reshape(-1, 1))[0]
+
+
+def motors_stats(t_s: np.ndarray, velocity: np.ndarray, effort: np.ndarray) -> list[dict]:
+    """:func:`motor_stats` of each column of ``velocity`` and ``effort`` (K, J).
+
+    The columns are computed together, as rows of (J, K) arrays so that every sum runs over
+    contiguous memory as in the one-motor case (the same numbers to the bit); a column with a
+    non-finite sample drops that sample, on its own.
+    """
+    t = np.asarray(t_s, dtype=float)
+    w = np.ascontiguousarray(np.asarray(velocity, dtype=float).T)
+    tau = np.ascontiguousarray(np.asarray(effort, dtype=float).T)
     ok = np.isfinite(t) & np.isfinite(w) & np.isfinite(tau)
-    t, w, tau = t[ok], w[ok], tau[ok]
-    keys = (
-        "peak_torque_Nm",
-        "rms_torque_Nm",
-        "peak_speed_radps",
-        "peak_power_W",
-        "peak_regen_power_W",
-        "mean_power_W",
-        "mean_abs_power_W",
-        "energy_J",
-        "regen_energy_J",
-    )
+    if not ok.all():
+        return [motors_stats(t[ok[j]], w[j, ok[j], None], tau[j, ok[j], None])[0]
+                for j in range(w.shape[0])]
+    n = w.shape[0]
     if t.size == 0:
-        return {**dict.fromkeys(keys), "samples": 0}
+        return [{**dict.fromkeys(_MOTOR_KEYS), "samples": 0} for _ in range(n)]
     p = tau * w
     span = float(t[-1] - t[0])
-    energy = _trapz(np.maximum(p, 0.0), t)
-    regen = _trapz(np.maximum(-p, 0.0), t)
-    throughput = _trapz(np.abs(p), t)
+    if t.size > 1:
+        dt = np.diff(t)
+
+        def trapz(y):
+            return np.sum(0.5 * (y[:, 1:] + y[:, :-1]) * dt, axis=1)
+    else:
+        def trapz(y):
+            return np.zeros(n)
+    energy = trapz(np.maximum(p, 0.0))
+    regen = trapz(np.maximum(-p, 0.0))
+    throughput = trapz(np.abs(p))
     if span > 0.0:
-        rms = math.sqrt(_trapz(tau * tau, t) / span)
+        rms = np.sqrt(trapz(tau * tau) / span)
         mean_p, mean_abs = energy / span, throughput / span
     else:
-        rms, mean_p, mean_abs = float(abs(tau[0])), math.nan, math.nan
-    values = (
-        np.max(np.abs(tau)),
+        rms, mean_p, mean_abs = np.abs(tau[:, 0]), np.full(n, math.nan), np.full(n, math.nan)
+    columns = (
+        np.max(np.abs(tau), axis=1),
         rms,
-        np.max(np.abs(w)),
-        max(np.max(p), 0.0),
-        max(np.max(-p), 0.0),
+        np.max(np.abs(w), axis=1),
+        np.maximum(np.max(p, axis=1), 0.0),
+        np.maximum(np.max(-p, axis=1), 0.0),
         mean_p,
         mean_abs,
         energy,
         regen,
     )
-    return {
-        **{k: finite_or_none(v) for k, v in zip(keys, values, strict=True)},
-        "samples": int(t.size),
-    }
+    return [
+        {**{k: finite_or_none(c[j]) for k, c in zip(_MOTOR_KEYS, columns, strict=True)},
+         "samples": int(t.size)}
+        for j in range(n)
+    ]
 
 
 def motor_limits(vehicle, name: str):
@@ -134,11 +160,18 @@ def motor_limits(vehicle, name: str):
 
 def time_at_limit(t_s: np.ndarray, values: np.ndarray, limit: float, rel: float = 0.995) -> float:
     """Time spent with |values| >= rel * limit, s (each sample held until the next one)."""
+    return _times_at_limit(t_s, np.asarray(values, dtype=float).reshape(1, -1), rel)(0, limit)
+
+
+def _times_at_limit(t_s: np.ndarray, rows: np.ndarray, rel: float = 0.995):
+    """``f(j, limit)``: :func:`time_at_limit` of row j of ``rows`` (J, K), from one pass of
+    nan_to_num and abs over all rows."""
     t = np.asarray(t_s, dtype=float)
     if t.size < 2:
-        return 0.0
-    at = np.abs(np.nan_to_num(np.asarray(values, dtype=float)[:-1])) >= rel * limit
-    return float(np.sum(np.diff(t)[at]))
+        return lambda j, limit: 0.0
+    dt = np.diff(t)
+    mag = np.abs(np.nan_to_num(rows[:, :-1]))
+    return lambda j, limit: float(np.sum(dt[mag[j] >= rel * limit]))
 
 
 def motors_summary(js: JointSeries, vehicle=None) -> dict[str, dict[str, Any]]:
@@ -150,8 +183,10 @@ def motors_summary(js: JointSeries, vehicle=None) -> dict[str, dict[str, Any]]:
     saturated, so the run was shaped by the motor rather than by the command).
     """
     out = {}
+    all_stats = motors_stats(js.t_s, js.velocity, js.effort)
+    at_limit = _times_at_limit(js.t_s, np.asarray(js.effort, dtype=float).T)
     for j, name in enumerate(js.names):
-        stats = motor_stats(js.t_s, js.velocity[:, j], js.effort[:, j])
+        stats = all_stats[j]
         kind = "steer" if name.endswith("_steer") else "wheel" if name.endswith("_wheel") else ""
         entry = {"kind": kind, **stats}
         limits = motor_limits(vehicle, name)
@@ -162,7 +197,7 @@ def motors_summary(js: JointSeries, vehicle=None) -> dict[str, dict[str, Any]]:
                 speed_limit_radps=limits.speed_radps,
                 power_limit_W=limits.power_W,
                 peak_torque_fraction=None if peak is None else peak / limits.torque_Nm,
-                time_at_torque_limit_s=time_at_limit(js.t_s, js.effort[:, j], limits.torque_Nm),
+                time_at_torque_limit_s=at_limit(j, limits.torque_Nm),
             )
         out[name] = entry
     return out

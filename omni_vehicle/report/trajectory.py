@@ -118,6 +118,8 @@ def integrate_twist(
     poses[0] = pose0
     poses[1:] = pose0 + np.cumsum(inc, axis=0)
     poses[:, 2] = theta
+    if t_eval is t or np.array_equal(t_eval, t):
+        return poses  # at the command times themselves (what the formula below gives there)
     j = np.searchsorted(t, t_eval, side="right") - 1
     before = j < 0
     j = np.clip(j, 0, t.size - 1)

@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 
 from omni_vehicle.report.loader import match_topics
-from omni_vehicle.report.summary import ground_force_matrix, internal_forces, slip_intervals
+from omni_vehicle.report.summary import (
+    ground_force_matrix,
+    internal_forces,
+    motor_stats,
+    motors_stats,
+    slip_intervals,
+    time_at_limit,
+)
 from omni_vehicle.report.trajectory import (
     advance_pose,
     integrate_twist,
@@ -43,6 +50,42 @@ def test_advance_pose_on_floats_is_integrate_twist_for_one_command(w):
         got = advance_pose(pose0, tw, dt)
         assert isinstance(got, tuple) and len(got) == 3
         np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
+
+
+def test_poses_at_the_command_times_are_the_general_evaluation_there():
+    """t_eval = the command times (the report's usual case) takes a shortcut; it gives what the
+    general evaluation gives at those times, duplicate times and timeouts included."""
+    rng = np.random.default_rng(3)
+    t = np.sort(np.concatenate((rng.uniform(0.0, 8.0, 60), [2.0, 2.0, 2.0])))
+    tw = rng.normal(size=(t.size, 3))
+    general = integrate_twist(t, tw, (0.5, -1.0, 0.2), t_eval=np.append(t, 9.0), cmd_timeout_s=0.3)
+    np.testing.assert_array_equal(integrate_twist(t, tw, (0.5, -1.0, 0.2), cmd_timeout_s=0.3),
+                                  general[:-1])
+    np.testing.assert_array_equal(
+        integrate_twist(t, tw, (0.5, -1.0, 0.2), t_eval=t.copy(), cmd_timeout_s=0.3), general[:-1])
+
+
+def test_motor_numbers_of_many_columns_are_each_columns_own_to_the_bit():
+    """motors_stats computes every joint at once; each column's numbers are motor_stats of that
+    column alone, to the bit, also where one column has non-finite samples (dropped there
+    only); time_at_limit likewise."""
+    rng = np.random.default_rng(5)
+    t = np.cumsum(rng.uniform(0.005, 0.015, 400))
+    w = rng.normal(size=(400, 3))
+    tau = rng.normal(scale=300.0, size=(400, 3))
+    clean = motors_stats(t, w, tau)
+    assert clean == [motor_stats(t, w[:, j], tau[:, j]) for j in range(3)]
+    tau[10:20, 1] = np.nan
+    w[50, 2] = np.inf
+    dirty = motors_stats(t, w, tau)
+    assert dirty[0] == clean[0]
+    assert dirty[1]["samples"] == 390 and dirty[2]["samples"] == 399
+    for j in (1, 2):
+        ok = np.isfinite(w[:, j]) & np.isfinite(tau[:, j])
+        assert dirty[j] == motor_stats(t[ok], w[ok, j], tau[ok, j])
+    at = time_at_limit(t, tau[:, 0], 400.0)
+    assert 0.0 < at < t[-1] - t[0]
+    assert at == pytest.approx(np.sum(np.diff(t)[np.abs(tau[:-1, 0]) >= 0.995 * 400.0]), rel=1e-12)
 
 
 def test_pure_strafe_from_a_rotated_start_moves_along_the_rotated_axis():
