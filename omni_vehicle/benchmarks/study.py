@@ -9,13 +9,16 @@ section does):
   ``summary_s``; ``cases_per_s_per_core`` = 1 / case_s_fig14; ``worker_case_s``: a case as a
   worker runs it (:func:`omni_vehicle.study.cases.evaluate_batch`: the vehicle variant built
   from its YAML mapping, the loop, the summary and the result row);
-- steady-state parallel costs, from sweeps of ``m_small`` and ``m_large`` cases: serially in
-  this process (``workers=0``: the same batch files, no Dask) and on a warmed-up 2-process
-  LocalCluster (cluster start and the workers' first kernel load excluded). Per case
-  ``serial_case_s`` = T1(m_large) / m_large and ``dask_case_s`` = (T2(m_large) - T2(m_small))
-  / (m_large - m_small) (the wall time one more case adds on 2 workers); the fixed cost of a
-  sweep on a running cluster (client connection, payload scatter, the result table)
-  ``dask_sweep_fixed_s`` = T2(m_small) - m_small * dask_case_s;
+- steady-state parallel costs: ``m_large`` cases evaluated in this process
+  (:func:`~omni_vehicle.study.cases.evaluate_batch`, no batch files: the strict serial
+  baseline), sweeps of ``m_small`` and ``m_large`` cases on a warmed-up 2-process LocalCluster
+  (cluster start and the workers' first kernel load excluded), and the ``m_large`` cases in two
+  plain processes (below); in ``rounds`` (2 in full mode: serial, plain, Dask, then Dask,
+  plain, serial, so that a drift of the host's speed weighs on all three alike; medians). Per
+  case ``serial_case_s`` = T1(m_large) / m_large and ``dask_case_s`` = (T2(m_large) -
+  T2(m_small)) / (m_large - m_small) (the wall time one more case adds on 2 workers); the
+  fixed cost of a sweep on a running cluster (client connection, payload scatter, the result
+  table) ``dask_sweep_fixed_s`` = T2(m_small) - m_small * dask_case_s;
   ``parallel_efficiency_2_workers`` = serial_case_s / (2 dask_case_s);
 - the same ``m_large`` cases in two plain spawned processes, half each, started together
   (``plain_case_s`` = their wall time / m_large; no scheduler, no Dask): what the two cores
@@ -93,16 +96,20 @@ def _plain_half(payload, cases) -> tuple[float, float]:
     return t0, time.perf_counter()
 
 
-def _plain_processes_s(payload, cases) -> float:
-    """``cases`` in two plain spawned processes (kernels loaded), half each, run together: the
-    wall time from the first start to the last end, s."""
+def _plain_pool():
+    """Two plain spawned processes with the kernels loaded (a ``multiprocessing`` pool)."""
     import multiprocessing
 
     ctx = multiprocessing.get_context("spawn")
+    return ctx.Pool(2, initializer=_plain_init, initargs=(ctx.Barrier(2),))
+
+
+def _plain_processes_s(pool, payload, cases) -> float:
+    """``cases`` in the two processes of ``pool``, half each, run together: the wall time from
+    the first start to the last end, s."""
     half = len(cases) // 2
-    with ctx.Pool(2, initializer=_plain_init, initargs=(ctx.Barrier(2),)) as pool:
-        spans = pool.starmap(_plain_half, [(payload, cases[:half]), (payload, cases[half:])],
-                             chunksize=1)
+    spans = pool.starmap(_plain_half, [(payload, cases[:half]), (payload, cases[half:])],
+                         chunksize=1)
     return max(e for _, e in spans) - min(s for s, _ in spans)
 
 
@@ -155,25 +162,42 @@ def bench_results(quick: bool = False) -> dict:
         t0 = time.perf_counter()
         evaluate_batch(payload, cases[:m_small])
         results["worker_case_s"] = (time.perf_counter() - t0) / m_small
-        t1_large = _sweep_s(large, tmp / "serial", workers=0)
+        # serial, plain processes and Dask, in rounds: ABC, then CBA (a drift of the host's
+        # speed over the rounds then weighs on all three alike); medians over the rounds
+        rounds = 1 if quick else 2
+        order = ("serial", "plain", "dask")
+        per_case: dict[str, list[float]] = {"serial": [], "plain": [], "dask": [], "fixed": []}
         cluster = _local_cluster(2)  # the sweep's own LocalCluster, started here to warm it
         try:
-            with Client(cluster) as client:
+            with Client(cluster) as client, _plain_pool() as pool:
                 client.run(_warm)
                 address = cluster.scheduler_address
-                t2_small = _sweep_s(small, tmp / "dask_small", scheduler=address)
-                t2_large = _sweep_s(large, tmp / "dask_large", scheduler=address)
+                for r in range(rounds):
+                    for what in order if r % 2 == 0 else order[::-1]:
+                        if what == "serial":
+                            t0 = time.perf_counter()
+                            evaluate_batch(payload, cases)
+                            per_case["serial"].append((time.perf_counter() - t0) / m_large)
+                        elif what == "plain":
+                            per_case["plain"].append(_plain_processes_s(pool, payload, cases)
+                                                     / m_large)
+                        else:
+                            t2_small = _sweep_s(small, tmp / f"dask_small_{r}", scheduler=address)
+                            t2_large = _sweep_s(large, tmp / f"dask_large_{r}", scheduler=address)
+                            dask = (t2_large - t2_small) / (m_large - m_small)
+                            per_case["dask"].append(dask)
+                            per_case["fixed"].append(t2_small - m_small * dask)
         finally:
             cluster.close()
-        plain_case = _plain_processes_s(payload, cases) / m_large
-        serial_case = t1_large / m_large
-        dask_case = (t2_large - t2_small) / (m_large - m_small)
+        serial_case, plain_case, dask_case, fixed = (
+            statistics.median(per_case[k]) for k in ("serial", "plain", "dask", "fixed"))
         results.update(
             m_small=m_small,
             m_large=m_large,
             serial_case_s=serial_case,
             dask_case_s=dask_case,
-            dask_sweep_fixed_s=t2_small - m_small * dask_case,
+            dask_sweep_fixed_s=fixed,
+            rounds=rounds,
             parallel_efficiency_2_workers=serial_case / (2.0 * dask_case),
             parallel_efficiency_target=0.8,
             plain_case_s=plain_case,
