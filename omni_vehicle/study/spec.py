@@ -45,11 +45,13 @@ import yaml
 
 SIZING_MODES = ("limits", "demand")
 SAMPLE_METHODS = ("lhs", "sobol")
-#: Default batching: about this many tasks per worker, each of at most MAX_BATCH cases. At the
-#: end of a sweep a worker waits for the others for up to one batch, so batches are small (a
-#: thirty-second of a worker's share) while each still runs for a second or more, against
-#: milliseconds of scheduling and a batch file per task.
+#: Default batching: about TASKS_PER_WORKER tasks per worker, of MIN_BATCH to MAX_BATCH cases
+#: (fewer only when there are not MIN_BATCH cases per worker). At the end of a sweep a worker
+#: waits for the others for up to one batch, so batches are small, a thirty-second of a
+#: worker's share; but each task costs about 10 ms of a worker's time (measured with 64 Fig. 14
+#: cases on 2 workers: 1-case batches took 9 % more wall time than 4- or 16-case batches).
 TASKS_PER_WORKER = 32
+MIN_BATCH = 4
 MAX_BATCH = 64
 _KEYS = {
     "name", "vehicle", "scenarios", "surfaces", "controller", "kinematics", "simulator",
@@ -143,10 +145,14 @@ class Study:
 
     def batch_size_for(self, n_cases: int, workers: int) -> int:
         """Cases per task: the file's ``batch_size``, else about :data:`TASKS_PER_WORKER`
-        tasks per worker, at most :data:`MAX_BATCH` cases (>= 1)."""
+        tasks per worker of :data:`MIN_BATCH` to :data:`MAX_BATCH` cases, and at least one
+        task per worker where there are cases for it (>= 1)."""
         if self.batch_size > 0:
             return self.batch_size
-        return max(1, min(MAX_BATCH, math.ceil(n_cases / max(1, TASKS_PER_WORKER * workers))))
+        workers = max(1, workers)
+        size = math.ceil(n_cases / (TASKS_PER_WORKER * workers))
+        size = max(size, min(MIN_BATCH, math.ceil(n_cases / workers)))
+        return max(1, min(MAX_BATCH, size))
 
 
 def sample_points(ranges: list[Axis], samples: dict) -> list[tuple[float, ...]]:

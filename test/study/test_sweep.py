@@ -238,14 +238,17 @@ def test_the_sweeps_own_local_cluster_runs_its_workers_with_the_quiet_settings()
     assert before["distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"] == 65536
 
 
-def test_default_batches_give_each_worker_about_32_tasks_of_at_most_64_cases(tmp_path):
+def test_default_batches_give_each_worker_about_32_tasks_of_4_to_64_cases(tmp_path):
     """Small batches keep the sweep's tail short (a worker waits for the others for at most one
-    batch); a study file's batch_size wins."""
+    batch), but not under 4 cases (each task has a cost of its own) unless a worker would get
+    nothing; a study file's batch_size wins."""
     study = load_study(_study(tmp_path, "  vary: {payload_mass_kg: [3000.0]}\n"))
     assert study.batch_size_for(1000, 2) == 16
-    assert study.batch_size_for(10, 2) == 1
     assert study.batch_size_for(100_000, 2) == 64
     assert study.batch_size_for(1000, 1) == 32  # one worker, or in process
+    assert study.batch_size_for(40, 2) == 4
+    assert study.batch_size_for(6, 2) == 3  # both workers get a batch
+    assert study.batch_size_for(1, 8) == 1
     fixed = load_study(_study(tmp_path, "  batch_size: 5\n  vary: {payload_mass_kg: [1.0]}\n"))
     assert fixed.batch_size_for(1000, 2) == 5
 
