@@ -97,9 +97,12 @@ def sliding_intervals(t_s: np.ndarray, sliding: np.ndarray,
     return sorted(out, key=lambda d: (d["start_s"], d["pod"]))
 
 
-def pod_slip_totals(tr: TractionSeries) -> list[dict[str, Any]]:
-    """Per pod: time sliding, slip distance, friction energy and peaks (module docstring)."""
-    sliding, speed, power = _slip_arrays(tr)
+def pod_slip_totals(tr: TractionSeries, arrays=None) -> list[dict[str, Any]]:
+    """Per pod: time sliding, slip distance, friction energy and peaks (module docstring).
+
+    ``arrays``: :func:`_slip_arrays` of ``tr`` when the caller has them already.
+    """
+    sliding, speed, power = _slip_arrays(tr) if arrays is None else arrays
     t = tr.t_s
     time_s = _trapz(sliding.astype(float), t)
     dist = _trapz(speed, t)
@@ -149,8 +152,9 @@ def slip_summary(run: RunData) -> dict[str, Any] | None:
     out: dict[str, Any] = {"pods": None, "sliding_intervals": [],
                            "total_friction_energy_J": None, "wheel_odometry_drift": None}
     if slip_fields:
-        pods = pod_slip_totals(tr)
-        sliding, speed, _ = _slip_arrays(tr)
+        arrays = _slip_arrays(tr)
+        pods = pod_slip_totals(tr, arrays)
+        sliding, speed, _ = arrays
         out["pods"] = pods
         out["sliding_intervals"] = sliding_intervals(tr.t_s, sliding, speed)
         out["total_friction_energy_J"] = float(sum(p["friction_energy_J"] for p in pods))
