@@ -285,16 +285,16 @@ def run_sweep(
     finally:
         bar.close()
 
-    rows = [r for k in range(len(batches)) for r in done[k]]
-    ids = [r["case_id"] for r in rows]
-    if ids != [c.case_id for c in cases]:  # each case exactly once, in order
-        raise RuntimeError(f"{out}: batch files do not hold every case exactly once")
-    header = columns(study.varied_paths, bool(study.surfaces))
-    files = {"results.csv": out / "results.csv"}
-    _write_atomic(files["results.csv"], results_csv(rows, header))
-    result = SweepResult(out, len(cases), rows, len(batches), len(batches) - len(todo),
-                         len(todo), 0.0, used_workers, files)
     try:
+        rows = [r for k in range(len(batches)) for r in done[k]]
+        ids = [r["case_id"] for r in rows]
+        if ids != [c.case_id for c in cases]:  # each case exactly once, in order
+            raise RuntimeError(f"{out}: batch files do not hold every case exactly once")
+        header = columns(study.varied_paths, bool(study.surfaces))
+        files = {"results.csv": out / "results.csv"}
+        _write_atomic(files["results.csv"], results_csv(rows, header))
+        result = SweepResult(out, len(cases), rows, len(batches), len(batches) - len(todo),
+                             len(todo), 0.0, used_workers, files)
         if report:
             from omni_vehicle.study.envelope import write_envelope
 

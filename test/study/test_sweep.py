@@ -271,3 +271,38 @@ def test_a_failing_cluster_shutdown_is_raised_after_the_results_are_written(tmp_
     text = (tmp_path / "out" / "results.csv").read_text().splitlines()
     assert len(text) == 1 + 6
     assert (tmp_path / "out" / "sweep.md").is_file()
+
+
+def test_a_failing_results_file_is_raised_after_the_cluster_has_closed(tmp_path, monkeypatch):
+    """If writing results.csv fails, the sweep still waits for its cluster to close before the
+    error reaches the caller (no worker processes left behind), and every finished batch stays
+    on disk for the rerun."""
+    import threading
+
+    import omni_vehicle.study.sweep as sweep
+
+    real_close = sweep._close
+    events = []
+    writing_failed = threading.Event()
+
+    def recording_close(client, cluster):
+        assert writing_failed.wait(timeout=60)  # close only once the writing has failed
+        real_close(client, cluster)
+        events.append(("closed", cluster.status.name))
+
+    def failing_results_csv(*args, **kwargs):
+        events.append("results.csv")
+        writing_failed.set()
+        raise OSError("disk full")
+
+    monkeypatch.setattr(sweep, "_close", recording_close)
+    monkeypatch.setattr(sweep, "results_csv", failing_results_csv)
+    with pytest.raises(OSError, match="disk full"):
+        run_sweep(write_tiny_study(tmp_path), tmp_path / "out", workers=1)
+    events.append("raised")
+    assert events == ["results.csv", ("closed", "closed"), "raised"]
+    assert not (tmp_path / "out" / "results.csv").exists()
+    monkeypatch.undo()
+    again = run_sweep(write_tiny_study(tmp_path), tmp_path / "out", workers=0)
+    assert (again.batches_skipped, again.batches_run) == (again.batches_total, 0)
+    assert len((tmp_path / "out" / "results.csv").read_text().splitlines()) == 1 + 6
