@@ -1,8 +1,9 @@
 """Benchmarks of design studies (``omni-vehicle bench --only study``).
 
 Numbers (medians where repeated), all with the host-speed reference ``host_speed_model_step_us``
-(one ``Simulator.step()`` of the default vehicle, measured in the same run the way the plant
-section does):
+(one ``Simulator.step()`` of the default vehicle, measured the way the plant section does: here
+the median of three readings, at the section's start, after the case timings and after the
+rounds, all printed in ``host_speed_readings_us``):
 
 - ``case_s_fig14``: one Fig. 14 case in this process (offline closed loop + summary), split
   into ``loop_s`` (the compiled closed loop: model steps and the per-tick control kernels) and
@@ -13,8 +14,10 @@ section does):
   (:func:`~omni_vehicle.study.cases.evaluate_batch`, no batch files: the strict serial
   baseline), sweeps of ``m_small`` and ``m_large`` cases on a warmed-up 2-process LocalCluster
   (cluster start and the workers' first kernel load excluded), and the ``m_large`` cases in two
-  plain processes (below); in ``rounds`` (2 in full mode: serial, plain, Dask, then Dask,
-  plain, serial, so that a drift of the host's speed weighs on all three alike; medians). Per
+  plain processes (below); in 3 ``rounds`` (serial, plain, Dask, then Dask, plain, serial, then
+  the first order again, so that a drift of the host's speed weighs on all three alike; the
+  median rejects one round hit by the host's noise; ``m_large`` = 120 in full mode, 64 in quick
+  mode). Per
   case ``serial_case_s`` = T1(m_large) / m_large and ``dask_case_s`` = (T2(m_large) -
   T2(m_small)) / (m_large - m_small) (the wall time one more case adds on 2 workers); the
   fixed cost of a sweep on a running cluster (client connection, payload scatter, the result
@@ -132,7 +135,10 @@ def bench_results(quick: bool = False) -> dict:
     from omni_vehicle.study.spec import load_study
     from omni_vehicle.study.sweep import _local_cluster, payload_of, run_sweep
 
-    results: dict = {"host_speed_model_step_us": host_speed_model_step_us()}
+    # The host-speed reference: the median of three readings, at the start, after the case
+    # timings and after the rounds (one reading can fall in a burst of the shared host's noise).
+    host = [host_speed_model_step_us()]
+    results: dict = {"host_speed_model_step_us": host[0]}
     vehicle, scenario = Vehicle.default(), Scenario.default()
     run_closed_loop(vehicle, scenario).summary()  # warm: kernels loaded, imports done
     loops, sums = [], []
@@ -153,8 +159,9 @@ def bench_results(quick: bool = False) -> dict:
         cases_per_s_per_core=1.0 / case_s,
         cases_per_s_per_core_target=20.0,
     )
+    host.append(host_speed_model_step_us())
 
-    m_small, m_large = (8, 40) if quick else (16, 120)
+    m_small, m_large = (16, 64) if quick else (16, 120)
     with tempfile.TemporaryDirectory(prefix="omni_study_bench_") as tmp:
         tmp = Path(tmp)
         small, large = load_study(_study_file(tmp, m_small)), load_study(_study_file(tmp, m_large))
@@ -162,9 +169,9 @@ def bench_results(quick: bool = False) -> dict:
         t0 = time.perf_counter()
         evaluate_batch(payload, cases[:m_small])
         results["worker_case_s"] = (time.perf_counter() - t0) / m_small
-        # serial, plain processes and Dask, in rounds: ABC, then CBA (a drift of the host's
+        # serial, plain processes and Dask, in rounds: ABC, CBA, ABC (a drift of the host's
         # speed over the rounds then weighs on all three alike); medians over the rounds
-        rounds = 1 if quick else 2
+        rounds = 3
         order = ("serial", "plain", "dask")
         per_case: dict[str, list[float]] = {"serial": [], "plain": [], "dask": [], "fixed": []}
         cluster = _local_cluster(2)  # the sweep's own LocalCluster, started here to warm it
@@ -189,6 +196,7 @@ def bench_results(quick: bool = False) -> dict:
                             per_case["fixed"].append(t2_small - m_small * dask)
         finally:
             cluster.close()
+        host.append(host_speed_model_step_us())
         serial_case, plain_case, dask_case, fixed = (
             statistics.median(per_case[k]) for k in ("serial", "plain", "dask", "fixed"))
         results.update(
@@ -216,6 +224,8 @@ def bench_results(quick: bool = False) -> dict:
                        study_1000_cases_target_s=60.0)
         if n != 1000:
             results["study_1000_cases_wall_s_extrapolated"] = wall + (1000 - n) * dask_case
+    results["host_speed_model_step_us"] = statistics.median(host)
+    results["host_speed_readings_us"] = [round(h, 3) for h in host]
     slow = results["host_speed_model_step_us"] / ISSUE_HOST_STEP_US
     wall_1000 = results.get("study_1000_cases_wall_s_extrapolated", results["study_wall_s"])
     results.update(
