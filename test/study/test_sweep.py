@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -306,3 +307,20 @@ def test_a_failing_results_file_is_raised_after_the_cluster_has_closed(tmp_path,
     again = run_sweep(write_tiny_study(tmp_path), tmp_path / "out", workers=0)
     assert (again.batches_skipped, again.batches_run) == (again.batches_total, 0)
     assert len((tmp_path / "out" / "results.csv").read_text().splitlines()) == 1 + 6
+
+
+def test_progress_bar_counts_cases_done_and_failed_with_an_eta_and_starts_at_a_rerun(
+        tmp_path, capsys):
+    study = write_tiny_study(tmp_path)
+    run_sweep(study, tmp_path / "out", workers=0, report=False, progress=True)
+    frames = capsys.readouterr().err.replace("\r", "\n").split("\n")
+    last = [f for f in frames if f.startswith("sweep")][-1]
+    assert "6/6" in last and "failed=2" in last  # the two invalid vehicles
+    assert re.search(r"\[\d\d:\d\d<\d\d:\d\d", last)  # elapsed < remaining (the ETA)
+    (tmp_path / "out" / "batches" / "batch_00003.json").unlink()
+    run_sweep(study, tmp_path / "out", workers=0, report=False, progress=True)
+    frames = [f for f in capsys.readouterr().err.replace("\r", "\n").split("\n")
+              if f.startswith("sweep")]
+    assert "5/6" in frames[0] and "6/6" in frames[-1]  # the finished batches count from start
+    run_sweep(study, tmp_path / "out", workers=0, report=False)
+    assert capsys.readouterr().err == ""  # no bar unless asked for
