@@ -138,7 +138,7 @@ def bench_results(quick: bool = False) -> dict:
     # The host-speed reference: the median of three readings, at the start, after the case
     # timings and after the rounds (one reading can fall in a burst of the shared host's noise).
     host = [host_speed_model_step_us()]
-    results: dict = {"host_speed_model_step_us": host[0]}
+    results: dict = {}
     vehicle, scenario = Vehicle.default(), Scenario.default()
     run_closed_loop(vehicle, scenario).summary()  # warm: kernels loaded, imports done
     loops, sums = [], []
@@ -224,8 +224,8 @@ def bench_results(quick: bool = False) -> dict:
                        study_1000_cases_target_s=60.0)
         if n != 1000:
             results["study_1000_cases_wall_s_extrapolated"] = wall + (1000 - n) * dask_case
-    results["host_speed_model_step_us"] = statistics.median(host)
-    results["host_speed_readings_us"] = [round(h, 3) for h in host]
+    results = {"host_speed_model_step_us": statistics.median(host),  # printed first
+               "host_speed_readings_us": [round(h, 3) for h in host], **results}
     slow = results["host_speed_model_step_us"] / ISSUE_HOST_STEP_US
     wall_1000 = results.get("study_1000_cases_wall_s_extrapolated", results["study_wall_s"])
     results.update(

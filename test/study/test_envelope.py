@@ -18,10 +18,10 @@ MASSES = [1000.0, 2000.0, 3000.0]
 COM_X = [0.0, 0.5]
 
 
-def _grid_study(tmp_path: Path, extra: str = ""):
+def _grid_study(tmp_path: Path):
     p = tmp_path / "grid.yaml"
     p.write_text("study:\n  name: grid\n  scenarios: [fig14, short]\n  vary:\n"
-                 f"    payload_mass_kg: {MASSES!r}\n    payload_com_m[0]: {COM_X!r}\n{extra}")
+                 f"    payload_mass_kg: {MASSES!r}\n    payload_com_m[0]: {COM_X!r}\n")
     return load_study(p)
 
 
@@ -36,20 +36,20 @@ def _row(case, **metrics) -> dict:
 def _rows(study) -> list[dict]:
     """wheel torque = mass / 10 (+ 50 on the short scenario), steering torque = 100 + 400 com_x,
     traction margin = 0.6 - com_x - mass / 10,000 (- 0.3 on short); the heaviest off-centre case
-    on short saturates its wheel motor and slides."""
+    on short saturates its wheel motor, slides, and alone steers at 2.5 rad/s (2.0 elsewhere)."""
     rows = []
     for c in study.cases():
         m, x = c.values["payload_mass_kg"], c.values["payload_com_m[0]"]
         short = c.scenario == "short"
+        worst = m == 3000 and x == 0.5 and short
         margin = 0.6 - x - m / 10_000 - (0.3 if short else 0.0)
         rows.append(_row(
             c, wheel_peak_torque_Nm=m / 10 + (50.0 if short else 0.0),
             wheel_rms_torque_Nm=m / 20, wheel_peak_speed_radps=3.0 + x,
             wheel_peak_power_W=m, steer_peak_torque_Nm=100.0 + 400.0 * x,
-            steer_rms_torque_Nm=50.0 + 100.0 * x, steer_peak_speed_radps=2.0,
+            steer_rms_torque_Nm=50.0 + 100.0 * x, steer_peak_speed_radps=2.5 if worst else 2.0,
             steer_peak_power_W=500.0 + x, min_traction_margin=max(margin, 0.0),
-            time_sliding_s=1.5 if (m == 3000 and x == 0.5 and short) else 0.0,
-            saturated="pod1_wheel" if (m == 3000 and x == 0.5 and short) else ""))
+            time_sliding_s=1.5 if worst else 0.0, saturated="pod1_wheel" if worst else ""))
     return rows
 
 
@@ -98,8 +98,11 @@ def test_saturating_slipping_and_low_margin_cases_are_listed(tmp_path):
     # without the sliding case the largest wheel torque is the other 3000 lb case on short
     assert env["ratings_without_slip"]["wheel"]["peak_torque_Nm"]["value"] == 350.0
     assert env["ratings_without_slip"]["wheel"]["peak_speed_radps"]["value"] == 3.5
-    assert env["ratings_without_slip"]["wheel"]["peak_speed_radps"]["case_id"] != \
-        worst["case_id"]
+    # the sliding case sets the steering speed over every case, not over those without slip
+    assert env["ratings"]["steer"]["peak_speed_radps"] == {"value": 2.5,
+                                                           "case_id": worst["case_id"]}
+    assert env["ratings_without_slip"]["steer"]["peak_speed_radps"] == {"value": 2.0,
+                                                                        "case_id": 0}
     # a lifted wheel (utilisation infinite) is listed apart and kept out of the finite minimum
     rows[0]["min_traction_margin"] = -math.inf
     env = envelope(study, rows)
